@@ -6,8 +6,8 @@
 //!   fields the solver itself wrote (Ksl, Us at the step's end, U of the
 //!   step's start, its own cell volumes), equals what the particles lose
 //!   through their drag, to 1e-10 relative; the particle count is conserved;
-//! - decomposition: a 2-rank run matches the serial run to 1e-8 relative
-//!   (laminar: the k-epsilon path differs in parallel, see that test);
+//! - decomposition: a 2-rank run matches the serial run to 1e-8 relative,
+//!   k-epsilon with the particle sources and the Langevin dispersion on;
 //! - restart: a run stopped at a written time and restarted from it matches
 //!   the uninterrupted run to 1e-8 relative (it does bit for bit once the
 //!   engine restores the deposited alpha on restart (src/coupled.rs) and
@@ -17,10 +17,10 @@
 //!   with a message and a non-zero exit, and every written time stays
 //!   readable.
 //!
-//! The column runs without the Langevin dispersion (`turbulence { model
-//! none; }`): with it the coupled column diverges after about 27 steps (the
-//! gas k triples per step in a particle-laden cell; see the report of this
-//! branch), which is a bug of the physics, not of the coupled run tested here.
+//! The column runs as the case sets it up: k-epsilon, the Langevin
+//! dispersion of the seen gas velocity and the particles' k and epsilon
+//! sources (stable over 300 steps with the Durbin bound of the time scale
+//! in `src/coupling/sources.rs`).
 
 mod common;
 
@@ -98,8 +98,6 @@ fn column_with(
     set_line(&control, "endTime", end_time);
     set_line(&control, "writeInterval", &write_interval.to_string());
     let cloud = case.join("constant/cylinderCloudProperties");
-    // See the module comment: the Langevin dispersion makes this column diverge.
-    replace_in(&cloud, "model Langevin;", "model none;");
     if !collisions {
         replace_in(
             &cloud,
@@ -574,15 +572,32 @@ fn momentum_balance_through_the_real_exchange() {
 /// round-off can flip. 1e-8 leaves 6 orders of margin; a mis-ordered gather
 /// or scatter changes the fields by O(1).
 ///
-/// Laminar: with k-epsilon the coupled 2-rank run differs from the serial one
-/// by 4e-3 in k after the first step (U and p agree to 1e-14; the largest
-/// differences are in the cell layers on both sides of the processor cut;
-/// with alpha clamped to 1 still 4e-5 in k, 1.5e-4 in nut), while the
-/// gas-only k-epsilon column agrees to 1e-8: a defect of the solver's
-/// alpha-weighted turbulence path in parallel, reported with this branch.
+/// The full gas path: k-epsilon with the particles' k and epsilon sources
+/// (Langevin dispersion on, so S_k != 0). The column's k and epsilon are
+/// convected with `Gauss upwind` here instead of the case's `limitedLinear
+/// 1`: the TVD limiter's r = 2 (d . grad k)/(k_N - k_P) - 1 divides by a
+/// difference that is exactly zero where k is uniform (the initial field),
+/// so the round-off of grad k decides between upwind and linear on such
+/// faces, and that round-off differs with the decomposition (the processor
+/// faces enter the Gauss sums in another order). Measured on this column:
+/// limitedLinear 1e-3 in k after the first step (4.8e-3 after 50), with
+/// upwind 2e-13 over 50 steps, linearUpwind 4e-15 (without dispersion).
+/// That is the scheme's property in OpenFOAM, not the coupling's; with the
+/// limiter the serial and decomposed runs are equally valid solutions.
 #[test]
 fn decomposed_run_matches_serial() {
-    let serial = column_with("coupled-serial", "0.05", 25, false, false);
+    let serial = column_with("coupled-serial", "0.05", 25, false, true);
+    let schemes = serial.join("system/fvSchemes");
+    for field in ["k", "epsilon"] {
+        let scheme = format!("div(phi,{field})");
+        let text = std::fs::read_to_string(&schemes).expect("read fvSchemes");
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(&scheme))
+            .unwrap_or_else(|| panic!("fvSchemes: no {scheme}"))
+            .to_string();
+        replace_in(&schemes, &line, &format!("    {scheme} Gauss upwind;"));
+    }
     let parallel = scratch_case(&serial, "coupled-decomposed");
     run_foam("decomposePar", &parallel, &[]);
     run_coupled(&serial, &[]);
