@@ -51,6 +51,24 @@ phi = alphaf*phiGas;
 
 #include "alphaContinuityErrs.H"
 
-U = HbyA - rAUalpha*fvc::grad(p);
+if (coupling.active())
+{
+    // The cell velocity from the face fluxes: U = reconstruct(alphaf phiGas)
+    // / alpha. Where Ksl jumps (the edges of a bed) the cell-centred
+    // gradient of the momentum form below averages the bed's steep pressure
+    // gradient with the weak one beside it, and the cell velocity that the
+    // particles see came out 35 % low in the first bed layer and twice the
+    // superficial velocity in the layer below (packed-bed test of
+    // tests/coupled_bed.rs); the flux form gives the interstitial velocity
+    // that carries the mass flux, exact for the one-dimensional bed. It is
+    // the face-momentum idea of OpenFOAM's Euler-Euler solvers
+    // (twoPhaseEulerFoam, faceMomentum) taken to the volume flux.
+    U = fvc::reconstruct(phi)/alpha;
+}
+else
+{
+    // pisoFoam's velocity correction (bitwise identity without particles)
+    U = HbyA - rAUalpha*fvc::grad(p);
+}
 U.correctBoundaryConditions();
 fvOptions.correct(U);
