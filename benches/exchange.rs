@@ -1,18 +1,30 @@
 //! Cost of one exchange (export + import) with the real cylflowFoam, beside
 //! the cost of one solver step on the same mesh. Run by scripts/bench_exchange
-//! (`cargo bench --bench exchange -- [cells...]`); prints a table.
+//! (`cargo bench --bench exchange -- [cells...] [--subtract|--no-subtract]`);
+//! prints a table.
 //!
-//! Method. A laminar lid-driven cube cavity (blockMesh, m^3 cells) runs S
-//! fluid steps twice per transport, with the engine (this process) answering
-//! every export at once with a full no-particle import block:
-//!   run A: coupling interval 1 (an exchange before every step),
-//!   run B: coupling interval S (one exchange only).
-//! Both runs compute the same flow (alpha = 1, Ksl = 0), so with T the wall
-//! time from the first export's arrival to the solver's "done",
-//!   T_A - T_B = (S - 1) x (one exchange),   T_B / S = one solver step.
-//! Each run is repeated and the minimum taken (other load on the machine only
-//! ever adds time). The engine's own share of an exchange (reading U, writing
-//! all 9 import arrays, publishing) is timed directly.
+//! Case. A laminar lid-driven cube cavity (blockMesh, m^3 cells) runs S fluid
+//! steps with the engine (this process) answering every export at once with a
+//! full no-particle import block (alpha = 1, Ksl = 0).
+//!
+//! Main figures: measured inside the solver. With coupling interval 1 (an
+//! exchange before every step) the couplingHook times its side of every
+//! exchange with the wall clock and its CPU clock and logs, at the end, means
+//! over the exchanges after the first (warm-up): export (gather + publish),
+//! import (read, check, scatter, clamp, Kd), waiting for this process, and the
+//! fluid step without the exchange over the same steps. Own work / step is the
+//! ratio of two clocks of one run, which load on the machine shifts far less
+//! than either figure. Each run is repeated and the minimum of each figure
+//! taken (other load only ever adds time).
+//!
+//! Engine: this process's work per exchange (reading U, writing all 9 import
+//! arrays, publishing), median over the exchanges of a run.
+//!
+//! Subtraction (the earlier method, kept for comparison, on by default up to
+//! 3e5 cells): the same case also runs with interval S (one exchange only);
+//! with T the wall time from the first export's arrival to the solver's done,
+//! one exchange = (T_1 - T_S) / (S - 1). Two runs whose linear solvers do not
+//! iterate identically on a loaded machine make it a poor estimate.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -24,22 +36,45 @@ use std::time::{Duration, Instant};
 
 use cylflow::exchange::{CouplingSettings, Exchange, Transport};
 
+/// The couplingHook's timing summary of one run (ms).
+#[derive(Clone, Copy, Debug)]
+struct HookTiming {
+    export: f64,
+    import: f64,
+    own: f64,
+    own_cpu: f64,
+    waiting: f64,
+    step: f64,
+    step_cpu: f64,
+}
+
 /// One measured run.
 struct RunTimes {
     /// First export's arrival to the solver's done.
     total: Duration,
     /// Engine work per exchange (export read to import published), median.
     engine: Duration,
-    /// Solver CPU time from the end of step 1 to the end of the run (s).
-    cpu: f64,
+    /// The solver's own timing (runs with more than one exchange).
+    hook: Option<HookTiming>,
     exports: usize,
 }
 
+/// One row of the table.
+struct Row {
+    cells: usize,
+    transport: Transport,
+    hook: HookTiming,
+    engine: f64,
+    /// Subtraction method: (exchange wall, step wall) in ms.
+    subtraction: Option<(f64, f64)>,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| !a.starts_with('-'))
-        .collect();
+    let raw: Vec<String> = std::env::args().skip(1).collect();
+    let force_subtract = raw.iter().any(|a| a == "--subtract");
+    let no_subtract = raw.iter().any(|a| a == "--no-subtract");
+    // cargo bench adds its own `--bench`: every other dash argument is ignored.
+    let args: Vec<&String> = raw.iter().filter(|a| !a.starts_with('-')).collect();
     let sizes: Vec<usize> = if args.is_empty() {
         vec![10_000, 100_000, 1_000_000]
     } else {
@@ -52,6 +87,7 @@ fn main() {
             .collect()
     };
     common::ensure_built();
+    let load_before = load_average();
     let mut rows = Vec::new();
     for &target in &sizes {
         let m = (target as f64).cbrt().round() as usize;
@@ -59,65 +95,140 @@ fn main() {
         // Fewer steps and repeats on the big meshes (a 1e6-cell step takes seconds).
         let (steps, repeats) = match n {
             0..=30_000 => (20, 5),
-            30_001..=300_000 => (8, 3),
-            _ => (3, 1),
+            30_001..=300_000 => (10, 3),
+            _ => (5, 1),
         };
+        let subtract = !no_subtract && (force_subtract || n <= 300_000);
         let case = make_case(m, steps);
         eprintln!("bench: {n} cells ({m}^3), {steps} steps, {repeats} repeats");
         for transport in [Transport::Shm, Transport::File] {
             let (mut a, mut b) = (Vec::new(), Vec::new());
             for _ in 0..repeats {
                 a.push(run(&case, transport, 1));
-                b.push(run(&case, transport, steps as u32));
+                if subtract {
+                    b.push(run(&case, transport, steps as u32));
+                }
             }
             assert!(a.iter().all(|r| r.exports == steps));
             assert!(b.iter().all(|r| r.exports == 1));
-            let min = |v: &[RunTimes], f: &dyn Fn(&RunTimes) -> f64| {
-                v.iter().map(f).fold(f64::INFINITY, f64::min)
+            let hooks: Vec<HookTiming> = a
+                .iter()
+                .map(|r| {
+                    r.hook
+                        .expect("the hook's timing of a run of several exchanges")
+                })
+                .collect();
+            let min =
+                |f: &dyn Fn(&HookTiming) -> f64| hooks.iter().map(f).fold(f64::INFINITY, f64::min);
+            let hook = HookTiming {
+                export: min(&|h| h.export),
+                import: min(&|h| h.import),
+                own: min(&|h| h.own),
+                own_cpu: min(&|h| h.own_cpu),
+                waiting: min(&|h| h.waiting),
+                step: min(&|h| h.step),
+                step_cpu: min(&|h| h.step_cpu),
             };
-            let wall = |r: &RunTimes| r.total.as_secs_f64();
-            let cpu = |r: &RunTimes| r.cpu;
-            let step = min(&b, &wall) / steps as f64;
-            let exchange = (min(&a, &wall) - min(&b, &wall)) / (steps - 1) as f64;
-            let step_cpu = min(&b, &cpu) / (steps - 1) as f64;
-            let exchange_cpu = (min(&a, &cpu) - min(&b, &cpu)) / (steps - 1) as f64;
-            let engine = min(&a, &|r: &RunTimes| r.engine.as_secs_f64());
-            rows.push((n, transport, step, exchange, step_cpu, exchange_cpu, engine));
+            let wall = |v: &[RunTimes]| {
+                v.iter()
+                    .map(|r| r.total.as_secs_f64())
+                    .fold(f64::INFINITY, f64::min)
+            };
+            let subtraction = subtract.then(|| {
+                (
+                    1e3 * (wall(&a) - wall(&b)) / (steps - 1) as f64,
+                    1e3 * wall(&b) / steps as f64,
+                )
+            });
+            let engine = a
+                .iter()
+                .map(|r| r.engine.as_secs_f64())
+                .fold(f64::INFINITY, f64::min);
+            rows.push(Row {
+                cells: n,
+                transport,
+                hook,
+                engine: 1e3 * engine,
+                subtraction,
+            });
         }
     }
+    print_table(&rows, load_before, load_average());
+}
+
+fn print_table(rows: &[Row], load_before: String, load_after: String) {
     println!();
     println!(
-        "{:>8} | {:>5} | {:>11} | {:>11} | {:>8} | {:>11} | {:>11} | {:>8} | {:>10}",
+        "Measured in cylflowFoam (ms per exchange or per fluid step, minimum over the repeats):"
+    );
+    println!(
+        "{:>8} | {:>4} | {:>7} | {:>7} | {:>8} | {:>8} | {:>8} | {:>9} | {:>9} | {:>8} | {:>7}",
         "cells",
         "mode",
-        "step wall",
-        "exch wall",
-        "ratio",
-        "step cpu",
-        "exch cpu",
-        "ratio",
+        "export",
+        "import",
+        "own",
+        "own CPU",
+        "waiting",
+        "step",
+        "step CPU",
+        "own/step",
         "engine"
     );
-    println!("{}", "-".repeat(106));
-    for (n, t, step, exch, step_cpu, exch_cpu, engine) in rows {
+    println!("{}", "-".repeat(113));
+    for r in rows {
+        let h = &r.hook;
         println!(
-            "{:>8} | {:>5} | {:>8.2} ms | {:>8.2} ms | {:>7.2}% | {:>8.2} ms | {:>8.2} ms | {:>7.2}% | {:>7.3} ms",
-            n,
-            format!("{t:?}").to_lowercase(),
-            1e3 * step,
-            1e3 * exch,
-            100.0 * exch / step,
-            1e3 * step_cpu,
-            1e3 * exch_cpu,
-            100.0 * exch_cpu / step_cpu,
-            1e3 * engine
+            "{:>8} | {:>4} | {:>7.3} | {:>7.3} | {:>8.3} | {:>8.3} | {:>8.3} | {:>9.2} | {:>9.2} | {:>7.2}% | {:>7.3}",
+            r.cells,
+            mode(r.transport),
+            h.export,
+            h.import,
+            h.own,
+            h.own_cpu,
+            h.waiting,
+            h.step,
+            h.step_cpu,
+            100.0 * h.own / h.step,
+            r.engine
         );
     }
     println!(
-        "\nwall: from the first export to the solver's done, (A - B) / (S - 1) and B / S;\n\
-         cpu: the solver's ExecutionTime after step 1 to the end, same differences (its share);\n\
-         engine: this process's work per exchange (read U, write the import block, publish)."
+        "\nexport: gather U p grad(p) k epsilon nu + publish (file mode: write + fsync + rename);\n\
+         import: read + check + scatter + clamp + Kd; own = export + import (wall), own CPU its CPU time;\n\
+         waiting: the solver waiting for the engine's answer; step: one fluid step without the exchange;\n\
+         engine: this process's work per exchange (read U, write the import block, publish).\n\
+         target: own/step <= 5 % in shm mode at 1e5 cells."
     );
+    if rows.iter().any(|r| r.subtraction.is_some()) {
+        println!(
+            "\nSubtraction method (earlier estimate, wall, (T_1 - T_S) / (S - 1) beside T_S / S):"
+        );
+        for r in rows {
+            if let Some((exch, step)) = r.subtraction {
+                println!(
+                    "{:>8} | {:>4} | exchange {:>8.2} ms | step {:>8.2} ms | {:>6.2}%",
+                    r.cells,
+                    mode(r.transport),
+                    exch,
+                    step,
+                    100.0 * exch / step
+                );
+            }
+        }
+    }
+    println!("\nload average (1, 5, 15 min): before {load_before}, after {load_after}");
+}
+
+fn mode(t: Transport) -> String {
+    format!("{t:?}").to_lowercase()
+}
+
+/// The first three fields of /proc/loadavg (how busy the machine was).
+fn load_average() -> String {
+    std::fs::read_to_string("/proc/loadavg")
+        .map(|s| s.split_whitespace().take(3).collect::<Vec<_>>().join(" "))
+        .unwrap_or_else(|_| "unknown".into())
 }
 
 /// A laminar lid-driven cube cavity of m^3 cells (Re = 100, Courant 0.5)
@@ -275,23 +386,59 @@ fn run(case: &Path, transport: Transport, interval: u32) -> RunTimes {
         case.join("log.cylflowFoam").display()
     );
     engine.sort();
+    // Keep the last log of each kind of run for inspection.
+    let log = case.join("log.cylflowFoam");
+    std::fs::copy(
+        &log,
+        case.join(format!("log.cylflowFoam.{word}.interval{interval}")),
+    )
+    .expect("copy the solver log");
     RunTimes {
         total: end - first.expect("one export at least"),
         engine: engine[engine.len() / 2],
-        cpu: cpu_after_step_one(&case.join("log.cylflowFoam")),
+        hook: hook_timing(&case.join("log.cylflowFoam")),
         exports,
     }
 }
 
-/// The solver's CPU time from the end of step 1 to the end of the run, from
-/// the `ExecutionTime = X s` lines of its log.
-fn cpu_after_step_one(log: &Path) -> f64 {
+/// The couplingHook's summary line of a solver log, e.g.
+/// `couplingHook timing: 19 exchanges after the first; ms per exchange:
+/// export 1.2 import 0.4 (own work 1.6, CPU 1.5) waiting 2.1; ms per fluid
+/// step without exchange: 239.0 (CPU 230.1)` (one line); None for a run of
+/// one exchange, which has no timed exchange.
+fn hook_timing(log: &Path) -> Option<HookTiming> {
     let text = std::fs::read_to_string(log).expect("solver log");
-    let times: Vec<f64> = text
+    let line = text
         .lines()
-        .filter_map(|l| l.strip_prefix("ExecutionTime = "))
-        .filter_map(|l| l.split_whitespace().next()?.parse().ok())
+        .find(|l| l.starts_with("couplingHook timing:"))
+        .unwrap_or_else(|| panic!("no couplingHook timing line in {}", log.display()));
+    if !line.contains("exchanges after the first") {
+        return None;
+    }
+    let tokens: Vec<&str> = line
+        .split(|c: char| c.is_whitespace() || "(),;:".contains(c))
+        .filter(|t| !t.is_empty())
         .collect();
-    assert!(times.len() >= 2, "ExecutionTime lines in {}", log.display());
-    times[times.len() - 1] - times[0]
+    // The numbers that follow the word `key`, in order.
+    let after = |key: &str| -> Vec<f64> {
+        tokens
+            .windows(2)
+            .filter(|w| w[0] == key)
+            .filter_map(|w| w[1].parse().ok())
+            .collect()
+    };
+    let one = |key: &str, which: usize| -> f64 {
+        *after(key)
+            .get(which)
+            .unwrap_or_else(|| panic!("'{key}' in the timing line: {line}"))
+    };
+    Some(HookTiming {
+        export: one("export", 0),
+        import: one("import", 0),
+        own: one("work", 0),
+        own_cpu: one("CPU", 0),
+        waiting: one("waiting", 0),
+        step: one("exchange", 0),
+        step_cpu: one("CPU", 1),
+    })
 }

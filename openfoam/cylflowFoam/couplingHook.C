@@ -11,7 +11,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <cstdio>
 #include <cstring>
+#include <ctime>
+#include <limits>
 #include <thread>
 
 #include <fcntl.h>
@@ -52,6 +55,35 @@ std::string str(const double x)
 std::string str(const std::uint64_t x)
 {
     return std::to_string(x);
+}
+
+// Index of the first of the m values a[i] that fails ok(a[i]), or m. A
+// branch-free test of each block of values first (cheap: all values pass in
+// a healthy run), the exact position only in a failing block.
+template<class Predicate>
+std::size_t firstBad(const double* a, const std::size_t m, Predicate ok)
+{
+    constexpr std::size_t block = 1024;
+    for (std::size_t b = 0; b < m; b += block)
+    {
+        const std::size_t e = std::min(m, b + block);
+        bool all = true;
+        for (std::size_t i = b; i < e; ++i)
+        {
+            all &= ok(a[i]);
+        }
+        if (!all)
+        {
+            for (std::size_t i = b; i < e; ++i)
+            {
+                if (!ok(a[i]))
+                {
+                    return i;
+                }
+            }
+        }
+    }
+    return m;
 }
 
 // Last will: if the process exits (FatalError) before end(), tell the
@@ -109,6 +141,14 @@ void writeLastWill()
 }
 
 } // End anonymous namespace
+
+
+// * * * * * * * * * * * * * * Static Data Members * * * * * * * * * * * * * //
+
+namespace Foam
+{
+    defineTypeNameAndDebug(couplingHook, 0);
+}
 
 
 // * * * * * * * * * * * * * Private Member Functions  * * * * * * * * * * * //
@@ -331,8 +371,21 @@ void Foam::couplingHook::gatherGlobal
 ) const
 {
     constexpr direction nCmpt = pTraits<Type>::nComponents;
+    static_assert
+    (
+        sizeof(Type) == nCmpt*sizeof(double),
+        "a field value is its components, back to back"
+    );
 
-    List<Type> all;
+    if (!Pstream::parRun())
+    {
+        // Serial: the global order is the mesh's, and a field's components
+        // are interleaved x y z as in the exchange
+        std::memcpy(dst, local.cdata(), sizeof(Type)*local.size());
+        return;
+    }
+
+    List<Type>& all = globalBuffer(static_cast<const Type*>(nullptr));
     procCells_.gather(local, all);
 
     if (Pstream::master())
@@ -357,8 +410,23 @@ void Foam::couplingHook::scatterGlobal
 ) const
 {
     constexpr direction nCmpt = pTraits<Type>::nComponents;
+    static_assert
+    (
+        sizeof(Type) == nCmpt*sizeof(double),
+        "a field value is its components, back to back"
+    );
 
-    List<Type> all;
+    if (!Pstream::parRun())
+    {
+        // (Vector is a plain array of its components, the void* says so)
+        std::memcpy
+        (
+            static_cast<void*>(local.data()), src, sizeof(Type)*local.size()
+        );
+        return;
+    }
+
+    List<Type>& all = globalBuffer(static_cast<const Type*>(nullptr));
     if (Pstream::master())
     {
         all.setSize(nGlobal_);
@@ -372,6 +440,120 @@ void Foam::couplingHook::scatterGlobal
         }
     }
     procCells_.scatter(all, local);
+}
+
+
+Foam::couplingHook::clockReading Foam::couplingHook::readClocks()
+{
+    timespec cpu;
+    ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &cpu);
+    const std::chrono::duration<double> wall =
+        std::chrono::steady_clock::now().time_since_epoch();
+    return clockReading{wall.count(), cpu.tv_sec + 1e-9*cpu.tv_nsec};
+}
+
+
+void Foam::couplingHook::recordTiming
+(
+    const clockReading& start,
+    const clockReading& exported,
+    const clockReading& imported,
+    const clockReading& end
+)
+{
+    if (!Pstream::master())
+    {
+        return;
+    }
+
+    timingSums& t = timing_;
+    const double exportWall = exported.wall - start.wall;
+    const double waitWall = imported.wall - exported.wall;
+    const double importWall = end.wall - imported.wall;
+
+    if (couplingIndex_ == 1)
+    {
+        t.firstExport = exportWall;
+        t.firstWait = waitWall;
+        t.firstImport = importWall;
+    }
+    else
+    {
+        if (t.exchanges == 0)
+        {
+            t.start = start;
+            t.startIndex = mesh_.time().timeIndex();
+        }
+        ++t.exchanges;
+        t.exportWall += exportWall;
+        t.exportCpu += exported.cpu - start.cpu;
+        t.waitWall += waitWall;
+        t.waitCpu += imported.cpu - exported.cpu;
+        t.importWall += importWall;
+        t.importCpu += end.cpu - imported.cpu;
+    }
+
+    if (debug)
+    {
+        char line[200];
+        std::snprintf
+        (
+            line, sizeof(line),
+            "couplingHook: exchange %ld: export %.3f import %.3f"
+            " waiting %.3f ms (CPU %.3f %.3f %.3f ms)",
+            long(couplingIndex_), 1e3*exportWall, 1e3*importWall,
+            1e3*waitWall, 1e3*(exported.cpu - start.cpu),
+            1e3*(end.cpu - imported.cpu), 1e3*(imported.cpu - exported.cpu)
+        );
+        Info<< line << endl;
+    }
+}
+
+
+void Foam::couplingHook::reportTiming() const
+{
+    if (!Pstream::master() || couplingIndex_ == 0)
+    {
+        return;
+    }
+
+    const timingSums& t = timing_;
+    char line[400];
+
+    if (t.exchanges == 0)
+    {
+        std::snprintf
+        (
+            line, sizeof(line),
+            "couplingHook timing: 1 exchange (the first, untimed warm-up):"
+            " export %.3f import %.3f waiting %.3f ms",
+            1e3*t.firstExport, 1e3*t.firstImport, 1e3*t.firstWait
+        );
+        Info<< line << nl << endl;
+        return;
+    }
+
+    // Time steps from the one of the first timed exchange to the last run
+    const clockReading now = t.peerDone ? t.stop : readClocks();
+    const label steps =
+        mesh_.time().timeIndex() - t.startIndex + (t.peerDone ? 0 : 1);
+    const double m = 1e3/t.exchanges;
+    const double s = steps > 0 ? 1e3/steps : 0;
+
+    std::snprintf
+    (
+        line, sizeof(line),
+        "couplingHook timing: %ld exchanges after the first; ms per"
+        " exchange: export %.3f import %.3f (own work %.3f, CPU %.3f)"
+        " waiting %.3f; ms per fluid step without exchange: %.3f (CPU %.3f)",
+        long(t.exchanges),
+        m*t.exportWall, m*t.importWall, m*(t.exportWall + t.importWall),
+        m*(t.exportCpu + t.importCpu), m*t.waitWall,
+        s*(now.wall - t.start.wall
+          - t.exportWall - t.waitWall - t.importWall),
+        s*(now.cpu - t.start.cpu - t.exportCpu - t.waitCpu - t.importCpu)
+    );
+    Info<< line << nl << endl;
 }
 
 
@@ -622,21 +804,19 @@ std::string Foam::couplingHook::publishExport()
         return std::string();
     }
 
+    // header_ is the template of every file: the status files set their own
+    // total_bytes (setStatus, the last will)
     unsigned char* h = header_.data();
     fillScalars(h);
     put<std::uint64_t>(h, ex::offset::solverSeq, couplingIndex_);
-
-    std::vector<unsigned char> eh(header_);
     put<std::uint64_t>
     (
-        eh.data(),
-        ex::offset::totalBytes,
-        ex::headerBytes + 8*ex::exportPerCell*n
+        h, ex::offset::totalBytes, ex::headerBytes + 8*ex::exportPerCell*n
     );
     return writeAtomic
     (
         filePath("export." + std::to_string(couplingIndex_) + ".bin"),
-        eh.data(),
+        h,
         exportBuffer_.data(),
         ex::exportPerCell*n
     );
@@ -789,38 +969,45 @@ Foam::couplingHook::outcome Foam::couplingHook::waitForImport
 }
 
 
-std::string Foam::couplingHook::readImport(std::vector<double>& importBlock)
+std::string Foam::couplingHook::readImport(const double*& importBlock)
 {
     const std::uint64_t n = nGlobal_;
     const std::size_t blockBytes = 8*ex::importPerCell*n;
 
     if (settings_.transport == transportType::shm)
     {
-        // The engine must not have changed the layout
+        // The engine must not have changed the layout (it is the solver's)
         const std::uint32_t v =
             get<std::uint32_t>(segment_, ex::offset::version);
         const std::uint64_t nc =
             get<std::uint64_t>(segment_, ex::offset::nCells);
         const std::uint64_t tb =
             get<std::uint64_t>(segment_, ex::offset::totalBytes);
-        if (v != ex::version || nc != n || tb != segmentBytes_)
+        const std::uint64_t off =
+            get<std::uint64_t>(segment_, ex::offset::importOffset);
+        const std::uint64_t importOff = segmentBytes_ - blockBytes;
+        if
+        (
+            v != ex::version || nc != n || tb != segmentBytes_
+         || off != importOff
+        )
         {
             return "shared memory header changed by the engine: version "
                 + str(std::uint64_t(v)) + ", n_cells " + str(nc)
-                + ", total_bytes " + str(tb) + " (expected "
-                + str(std::uint64_t(ex::version)) + ", " + str(n) + ", "
-                + str(std::uint64_t(segmentBytes_)) + ")";
+                + ", total_bytes " + str(tb) + ", import_offset " + str(off)
+                + " (expected " + str(std::uint64_t(ex::version)) + ", "
+                + str(n) + ", " + str(std::uint64_t(segmentBytes_)) + ", "
+                + str(importOff) + ")";
         }
-        const std::size_t off =
-            get<std::uint64_t>(segment_, ex::offset::importOffset);
-        importBlock.resize(ex::importPerCell*n);
-        std::memcpy(importBlock.data(), segment_ + off, blockBytes);
+        // Read in place: the engine leaves the block alone until the next
+        // export is published (EXCHANGE.md, one coupling step)
+        importBlock = reinterpret_cast<const double*>(segment_ + off);
         return std::string();
     }
 
     const std::string path =
         filePath("import." + std::to_string(couplingIndex_) + ".bin");
-    std::vector<unsigned char> bytes;
+    std::vector<unsigned char>& bytes = importBytes_;
     if (!readWhole(path, bytes))
     {
         return errnoText("cannot read " + path);
@@ -867,8 +1054,9 @@ std::string Foam::couplingHook::readImport(std::vector<double>& importBlock)
         }
     }
 
-    importBlock.resize(ex::importPerCell*n);
-    std::memcpy(importBlock.data(), h + ex::headerBytes, blockBytes);
+    // The block follows the 512-byte header in the vector's (16-byte
+    // aligned) storage, so it is aligned for doubles
+    importBlock = reinterpret_cast<const double*>(h + ex::headerBytes);
 
     Foam::rm(path);
 
@@ -903,34 +1091,41 @@ std::string Foam::couplingHook::checkImport(const double* imp) const
     };
     static const char* const cmpt[] = {"x", "y", "z"};
 
+    // Each test also rejects NaN and infinities (every comparison with NaN
+    // is false, and the bounds are finite)
+    constexpr double big = std::numeric_limits<double>::max();
+    auto finite = [](const double x) { return (x >= -big) & (x <= big); };
+    auto inUnit = [](const double x) { return (x > 0) & (x <= 1); };
+    auto nonNeg = [](const double x) { return (x >= 0) & (x <= big); };
+    auto nonPos = [](const double x) { return (x >= -big) & (x <= 0); };
+
     const double* a = imp;
     for (const array& arr : arrays)
     {
-        for (std::uint64_t i = 0; i < n; ++i)
+        const std::size_t m = arr.width*n;
+        std::size_t bad = m;
+        switch (arr.range)
         {
-            for (std::size_t c = 0; c < arr.width; ++c)
-            {
-                const double x = a[arr.width*i + c];
-                bool ok = std::isfinite(x);
-                if (ok && arr.range == unitInterval) ok = (x > 0 && x <= 1);
-                if (ok && arr.range == nonNegative) ok = (x >= 0);
-                if (ok && arr.range == nonPositive) ok = (x <= 0);
-                if (!ok)
-                {
-                    std::string field(arr.name);
-                    if (arr.width > 1)
-                    {
-                        field += std::string(" component ") + cmpt[c];
-                    }
-                    return "imported field " + field + ": cell " + str(i)
-                        + " (global index) has value " + str(x)
-                        + ", expected " + expectation[arr.range]
-                        + " (coupling step "
-                        + std::to_string(couplingIndex_) + ")";
-                }
-            }
+            case any: bad = firstBad(a, m, finite); break;
+            case unitInterval: bad = firstBad(a, m, inUnit); break;
+            case nonNegative: bad = firstBad(a, m, nonNeg); break;
+            case nonPositive: bad = firstBad(a, m, nonPos); break;
         }
-        a += arr.width*n;
+        if (bad < m)
+        {
+            const std::size_t i = bad/arr.width;
+            const std::size_t c = bad%arr.width;
+            std::string field(arr.name);
+            if (arr.width > 1)
+            {
+                field += std::string(" component ") + cmpt[c];
+            }
+            return "imported field " + field + ": cell "
+                + str(std::uint64_t(i)) + " (global index) has value "
+                + str(a[bad]) + ", expected " + expectation[arr.range]
+                + " (coupling step " + std::to_string(couplingIndex_) + ")";
+        }
+        a += m;
     }
 
     return std::string();
@@ -1111,7 +1306,12 @@ Foam::couplingHook::couplingHook(const fvMesh& mesh)
     shmName_(),
     segment_(nullptr),
     segmentBytes_(0),
-    exportBuffer_()
+    exportBuffer_(),
+    importBytes_(),
+    scalarBuffer_(),
+    vectorBuffer_(),
+    turbulent_(-1),
+    timing_()
 {
     if (!active())
     {
@@ -1245,14 +1445,22 @@ bool Foam::couplingHook::exchange
     const turbulenceModel& turbulence
 )
 {
+    const clockReading started = readClocks();
+
     ++couplingIndex_;
 
     const bool master = Pstream::master();
     const std::size_t n = nGlobal_;
-    const bool turbulent =
-        turbulence.get<word>("simulationType") != "laminar";
 
-    // Export block: U(3) p gradp(3) k epsilon nu, each in global order
+    // The model cannot change during the run: look it up once
+    if (turbulent_ < 0)
+    {
+        turbulent_ = turbulence.get<word>("simulationType") != "laminar";
+    }
+    const bool turbulent = turbulent_ > 0;
+
+    // Export block: U(3) p gradp(3) k epsilon nu, each in global order,
+    // written straight into the segment (shm) or the file's buffer
     double* exp = nullptr;
     if (master)
     {
@@ -1283,19 +1491,24 @@ bool Foam::couplingHook::exchange
         gatherGlobal(turbulence.k()().primitiveField(), at(7));
         gatherGlobal(turbulence.epsilon()().primitiveField(), at(8));
     }
-    else if (master)
+    else if (master && couplingIndex_ == 1)
     {
+        // Laminar: k and epsilon stay 0; nobody else writes the block
         std::fill(at(7), at(9), 0.0);
     }
+    // (nu() of a Newtonian model refers to its field, no copy)
     gatherGlobal(turbulence.nu()().primitiveField(), at(9));
 
     // Publish, wait, read and check on the master
     outcome result = proceed;
     std::string message;
-    std::vector<double> imp;
+    const double* imp = nullptr;
+    clockReading exported = started;
+    clockReading imported = started;
     if (master)
     {
         message = publishExport();
+        exported = readClocks();
         if (!message.empty())
         {
             result = failed;
@@ -1304,12 +1517,13 @@ bool Foam::couplingHook::exchange
         {
             result = waitForImport(message);
         }
+        imported = readClocks();
         if (result == proceed)
         {
             message = readImport(imp);
             if (message.empty())
             {
-                message = checkImport(imp.data());
+                message = checkImport(imp);
             }
             result = message.empty() ? proceed : failed;
         }
@@ -1317,30 +1531,42 @@ bool Foam::couplingHook::exchange
 
     if (agree(result, message) == peerDone)
     {
+        timing_.peerDone = true;
+        timing_.stop = started;
         return false;
     }
 
     // Scatter alpha, Ksl, Us(3), kSu, kSp, epsSu, epsSp
     auto from = [&](const std::size_t doublesPerCell) -> const double*
     {
-        return master ? imp.data() + doublesPerCell*n : nullptr;
+        return master ? imp + doublesPerCell*n : nullptr;
     };
-    scatterGlobal(from(0), alpha_.primitiveFieldRef());
-    scatterGlobal(from(1), Ksl_.primitiveFieldRef());
+    scalarField& alphaCells = alpha_.primitiveFieldRef();
+    scalarField& KslCells = Ksl_.primitiveFieldRef();
+    scatterGlobal(from(0), alphaCells);
+    scatterGlobal(from(1), KslCells);
     scatterGlobal(from(2), Us_.primitiveFieldRef());
     scatterGlobal(from(5), kSu_.field());
     scatterGlobal(from(6), kSp_.field());
     scatterGlobal(from(7), epsSu_.field());
     scatterGlobal(from(8), epsSp_.field());
 
-    alpha_.primitiveFieldRef() =
-        max(alpha_.primitiveField(), settings_.alphaMin);
+    // Clamp alpha and derive Kd in place (the values of max(alpha, alphaMin)
+    // and Ksl/rhoGas, without their temporary fields)
+    const scalar alphaMin = settings_.alphaMin;
+    const scalar rhoGas = settings_.rhoGas;
+    scalarField& KdCells = Kd_.field();
+    forAll(alphaCells, i)
+    {
+        alphaCells[i] = max(alphaCells[i], alphaMin);
+        KdCells[i] = KslCells[i]/rhoGas;
+    }
 
     alpha_.correctBoundaryConditions();
     Ksl_.correctBoundaryConditions();
     Us_.correctBoundaryConditions();
 
-    Kd_.field() = Ksl_.primitiveField()/settings_.rhoGas;
+    recordTiming(started, exported, imported, readClocks());
 
     return true;
 }
@@ -1352,6 +1578,8 @@ void Foam::couplingHook::end()
     {
         return;
     }
+
+    reportTiming();
 
     setStatus(ex::done);
     closeTransport();

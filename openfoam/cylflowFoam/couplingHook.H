@@ -32,6 +32,23 @@ Description
     The imported alpha, Ksl and Us are volFields written with the other
     fields (and read back on restart) when coupled.
 
+    Timing: the master times the solver side of every exchange with the
+    wall clock and its thread's CPU clock, split into export (gather and
+    publish), waiting for the engine, and import (read, check, scatter,
+    clamp, Kd), and logs at the end one line of means over the exchanges
+    after the first (which pays the first touch of the buffers):
+    \verbatim
+        couplingHook timing: 19 exchanges after the first; ms per exchange:
+        export 1.2 import 0.4 (own work 1.6, CPU 1.5) waiting 2.1; ms per
+        fluid step without exchange: 239.0 (CPU 230.1)
+    \endverbatim
+    (one line in the log). The fluid step is the wall (CPU) time from the
+    start of the second exchange to the end of the run, less the exchanges,
+    per time step. With the debug switch (system/controlDict:
+    DebugSwitches { couplingHook 1; }) every exchange is also logged. The
+    switch is not an entry of couplingProperties, whose entries the engine
+    checks against the contract.
+
 SourceFiles
     couplingHook.C
 
@@ -58,6 +75,9 @@ class couplingHook
 {
 public:
 
+    //- Runtime type information (for the debug switch)
+    ClassName("couplingHook");
+
     //- Transport of the exchange
     enum class transportType { none, shm, file };
 
@@ -74,6 +94,36 @@ private:
         std::uint32_t pid;
         std::string hostname;
         std::string message;
+    };
+
+
+    //- A reading of the wall clock (steady) and this thread's CPU clock,
+    //  in seconds
+    struct clockReading
+    {
+        double wall;
+        double cpu;
+    };
+
+    //- Sums over the timed exchanges (all but the first), master
+    struct timingSums
+    {
+        label exchanges;
+        double exportWall, exportCpu;
+        double waitWall, waitCpu;
+        double importWall, importCpu;
+
+        //- Start of the first timed exchange and its time index
+        clockReading start;
+        label startIndex;
+
+        //- The first exchange (warm-up)
+        double firstExport, firstWait, firstImport;
+
+        //- The last exchange found the engine done (no step followed);
+        //  the end of the timed steps is then its start
+        bool peerDone;
+        clockReading stop;
     };
 
 
@@ -151,6 +201,20 @@ private:
             //- Export block (file transport)
             std::vector<double> exportBuffer_;
 
+            //- Last import file read (file transport), kept for its memory
+            std::vector<unsigned char> importBytes_;
+
+            //- Master: global-order buffers of a decomposed run, kept for
+            //  their memory
+            mutable List<scalar> scalarBuffer_;
+            mutable List<vector> vectorBuffer_;
+
+            //- Is the turbulence model not laminar? (-1: not known yet)
+            int turbulent_;
+
+            //- Exchange timing (master)
+            timingSums timing_;
+
 
     // Private Member Functions
 
@@ -163,14 +227,41 @@ private:
         //- Read the global cell order of a decomposed run
         void readAddressing();
 
+        //- The master's global-order buffer of a decomposed run
+        List<scalar>& globalBuffer(const scalar*) const
+        {
+            return scalarBuffer_;
+        }
+
+        List<vector>& globalBuffer(const vector*) const
+        {
+            return vectorBuffer_;
+        }
+
         //- Gather a local field into a global-order array of doubles
-        //  (master only; nullptr elsewhere)
+        //  (master only; nullptr elsewhere). Serial: a plain copy.
         template<class Type>
         void gatherGlobal(const UList<Type>& local, double* dst) const;
 
-        //- Scatter a global-order array of doubles (master) to the ranks
+        //- Scatter a global-order array of doubles (master) to the ranks.
+        //  Serial: a plain copy.
         template<class Type>
         void scatterGlobal(const double* src, UList<Type>& local) const;
+
+        //- Read both clocks
+        static clockReading readClocks();
+
+        //- Master: add one exchange to the timing (debug: log it)
+        void recordTiming
+        (
+            const clockReading& start,
+            const clockReading& exported,
+            const clockReading& imported,
+            const clockReading& end
+        );
+
+        //- Master: log the timing summary
+        void reportTiming() const;
 
         //- Master: create the shared segment or the directory, publish the
         //  static block; returns an error message or empty
@@ -182,8 +273,9 @@ private:
         //- Master: wait for the import of the current coupling step
         outcome waitForImport(std::string& message);
 
-        //- Master: pointer to the import block (shm), or read it (file)
-        std::string readImport(std::vector<double>& importBlock);
+        //- Master: the import block, in the segment (shm) or in the file
+        //  read into importBytes_ (file); error message or empty
+        std::string readImport(const double*& importBlock);
 
         //- Master: check the imported arrays; error message or empty
         std::string checkImport(const double* imp) const;

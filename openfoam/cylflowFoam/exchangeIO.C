@@ -5,6 +5,7 @@
 
 #include <fcntl.h>
 #include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
@@ -103,7 +104,9 @@ std::string writeAtomic
     return std::string();
 }
 
-// Read a whole file; false if it cannot be opened
+// Read a whole file; false if it cannot be opened or read. The size is
+// known beforehand (fstat), so the bytes go straight into the vector, whose
+// storage a caller that reuses it keeps from one call to the next.
 bool readWhole(const std::string& path, std::vector<unsigned char>& bytes)
 {
     const int fd = ::open(path.c_str(), O_RDONLY);
@@ -112,11 +115,24 @@ bool readWhole(const std::string& path, std::vector<unsigned char>& bytes)
         return false;
     }
 
-    bytes.clear();
-    unsigned char buf[65536];
+    struct stat st;
+    if (::fstat(fd, &st) != 0)
+    {
+        ::close(fd);
+        return false;
+    }
+
+    // One byte more than the size, so that the read that finds the end has
+    // room; a file that grew meanwhile still is read to its end
+    std::size_t got = 0;
+    bytes.resize(static_cast<std::size_t>(st.st_size) + 1);
     for (;;)
     {
-        const ssize_t n = ::read(fd, buf, sizeof(buf));
+        if (got == bytes.size())
+        {
+            bytes.resize(2*bytes.size());
+        }
+        const ssize_t n = ::read(fd, bytes.data() + got, bytes.size() - got);
         if (n < 0)
         {
             if (errno == EINTR) continue;
@@ -124,11 +140,13 @@ bool readWhole(const std::string& path, std::vector<unsigned char>& bytes)
             return false;
         }
         if (n == 0) break;
-        bytes.insert(bytes.end(), buf, buf + n);
+        got += static_cast<std::size_t>(n);
     }
     ::close(fd);
+    bytes.resize(got);
     return true;
 }
+
 
 // Is the process alive? kill(pid, 0) fails with ESRCH only if it is gone
 bool alive(const std::uint32_t pid)
