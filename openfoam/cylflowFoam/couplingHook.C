@@ -1091,13 +1091,26 @@ std::string Foam::couplingHook::checkImport(const double* imp) const
     };
     static const char* const cmpt[] = {"x", "y", "z"};
 
-    // Each test also rejects NaN and infinities (every comparison with NaN
-    // is false, and the bounds are finite)
+    // Each test also rejects NaN and infinities: the bounds are finite, and
+    // the quiet comparisons (std::isgreater, ...) are false for NaN without
+    // raising FE_INVALID, which FOAM_SIGFPE would trap
     constexpr double big = std::numeric_limits<double>::max();
-    auto finite = [](const double x) { return (x >= -big) & (x <= big); };
-    auto inUnit = [](const double x) { return (x > 0) & (x <= 1); };
-    auto nonNeg = [](const double x) { return (x >= 0) & (x <= big); };
-    auto nonPos = [](const double x) { return (x >= -big) & (x <= 0); };
+    auto finite = [](const double x)
+    {
+        return std::isgreaterequal(x, -big) & std::islessequal(x, big);
+    };
+    auto inUnit = [](const double x)
+    {
+        return std::isgreater(x, 0.0) & std::islessequal(x, 1.0);
+    };
+    auto nonNeg = [](const double x)
+    {
+        return std::isgreaterequal(x, 0.0) & std::islessequal(x, big);
+    };
+    auto nonPos = [](const double x)
+    {
+        return std::isgreaterequal(x, -big) & std::islessequal(x, 0.0);
+    };
 
     const double* a = imp;
     for (const array& arr : arrays)
