@@ -162,7 +162,7 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
         "Measured in cylflowFoam (ms per exchange or per fluid step, minimum over the repeats):"
     );
     println!(
-        "{:>8} | {:>4} | {:>7} | {:>7} | {:>8} | {:>8} | {:>8} | {:>9} | {:>9} | {:>8} | {:>7}",
+        "{:>8} | {:>4} | {:>7} | {:>7} | {:>8} | {:>8} | {:>8} | {:>9} | {:>9} | {:>8} | {:>8} | {:>7}",
         "cells",
         "mode",
         "export",
@@ -173,13 +173,14 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
         "step",
         "step CPU",
         "own/step",
+        "CPU/CPU",
         "engine"
     );
-    println!("{}", "-".repeat(113));
+    println!("{}", "-".repeat(124));
     for r in rows {
         let h = &r.hook;
         println!(
-            "{:>8} | {:>4} | {:>7.3} | {:>7.3} | {:>8.3} | {:>8.3} | {:>8.3} | {:>9.2} | {:>9.2} | {:>7.2}% | {:>7.3}",
+            "{:>8} | {:>4} | {:>7.3} | {:>7.3} | {:>8.3} | {:>8.3} | {:>8.3} | {:>9.2} | {:>9.2} | {:>7.2}% | {:>7.2}% | {:>7.3}",
             r.cells,
             mode(r.transport),
             h.export,
@@ -190,6 +191,7 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
             h.step,
             h.step_cpu,
             100.0 * h.own / h.step,
+            100.0 * h.own_cpu / h.step_cpu,
             r.engine
         );
     }
@@ -197,6 +199,7 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
         "\nexport: gather U p grad(p) k epsilon nu + publish (file mode: write + fsync + rename);\n\
          import: read + check + scatter + clamp + Kd; own = export + import (wall), own CPU its CPU time;\n\
          waiting: the solver waiting for the engine's answer; step: one fluid step without the exchange;\n\
+         own/step: wall over wall; CPU/CPU: the same in CPU time (less sensitive to other load);\n\
          engine: this process's work per exchange (read U, write the import block, publish).\n\
          target: own/step <= 5 % in shm mode at 1e5 cells."
     );

@@ -59,26 +59,40 @@ std::string str(const std::uint64_t x)
 
 // Index of the first of the m values a[i] that fails ok(a[i]), or m. A
 // branch-free test of each block of values first (cheap: all values pass in
-// a healthy run), the exact position only in a failing block.
+// a healthy run), the exact position only in a failing block. With out, each
+// block is first copied to out and tested there, while it is in the cache:
+// the values are read from memory once for the copy and the test together.
 template<class Predicate>
-std::size_t firstBad(const double* a, const std::size_t m, Predicate ok)
+std::size_t firstBad
+(
+    const double* a,
+    const std::size_t m,
+    Predicate ok,
+    double* out
+)
 {
     constexpr std::size_t block = 1024;
     for (std::size_t b = 0; b < m; b += block)
     {
-        const std::size_t e = std::min(m, b + block);
-        bool all = true;
-        for (std::size_t i = b; i < e; ++i)
+        const std::size_t len = std::min(m - b, block);
+        const double* v = a + b;
+        if (out)
         {
-            all &= ok(a[i]);
+            std::memcpy(out + b, v, len*sizeof(double));
+            v = out + b;
+        }
+        bool all = true;
+        for (std::size_t i = 0; i < len; ++i)
+        {
+            all &= ok(v[i]);
         }
         if (!all)
         {
-            for (std::size_t i = b; i < e; ++i)
+            for (std::size_t i = 0; i < len; ++i)
             {
-                if (!ok(a[i]))
+                if (!ok(v[i]))
                 {
-                    return i;
+                    return b + i;
                 }
             }
         }
@@ -415,16 +429,6 @@ void Foam::couplingHook::scatterGlobal
         sizeof(Type) == nCmpt*sizeof(double),
         "a field value is its components, back to back"
     );
-
-    if (!Pstream::parRun())
-    {
-        // (Vector is a plain array of its components, the void* says so)
-        std::memcpy
-        (
-            static_cast<void*>(local.data()), src, sizeof(Type)*local.size()
-        );
-        return;
-    }
 
     List<Type>& all = globalBuffer(static_cast<const Type*>(nullptr));
     if (Pstream::master())
@@ -1064,7 +1068,11 @@ std::string Foam::couplingHook::readImport(const double*& importBlock)
 }
 
 
-std::string Foam::couplingHook::checkImport(const double* imp) const
+std::string Foam::couplingHook::checkImport
+(
+    const double* imp,
+    double* const* copyTo
+) const
 {
     const std::uint64_t n = nGlobal_;
 
@@ -1116,13 +1124,14 @@ std::string Foam::couplingHook::checkImport(const double* imp) const
     for (const array& arr : arrays)
     {
         const std::size_t m = arr.width*n;
+        double* out = copyTo ? copyTo[&arr - arrays] : nullptr;
         std::size_t bad = m;
         switch (arr.range)
         {
-            case any: bad = firstBad(a, m, finite); break;
-            case unitInterval: bad = firstBad(a, m, inUnit); break;
-            case nonNegative: bad = firstBad(a, m, nonNeg); break;
-            case nonPositive: bad = firstBad(a, m, nonPos); break;
+            case any: bad = firstBad(a, m, finite, out); break;
+            case unitInterval: bad = firstBad(a, m, inUnit, out); break;
+            case nonNegative: bad = firstBad(a, m, nonNeg, out); break;
+            case nonPositive: bad = firstBad(a, m, nonPos, out); break;
         }
         if (bad < m)
         {
@@ -1135,7 +1144,7 @@ std::string Foam::couplingHook::checkImport(const double* imp) const
             }
             return "imported field " + field + ": cell "
                 + str(std::uint64_t(i)) + " (global index) has value "
-                + str(a[bad]) + ", expected " + expectation[arr.range]
+                + str(out ? out[bad] : a[bad]) + ", expected " + expectation[arr.range]
                 + " (coupling step " + std::to_string(couplingIndex_) + ")";
         }
         a += m;
@@ -1512,10 +1521,9 @@ bool Foam::couplingHook::exchange
     // (nu() of a Newtonian model refers to its field, no copy)
     gatherGlobal(turbulence.nu()().primitiveField(), at(9));
 
-    // Publish, wait, read and check on the master
+    // Publish and wait on the master
     outcome result = proceed;
     std::string message;
-    const double* imp = nullptr;
     clockReading exported = started;
     clockReading imported = started;
     if (master)
@@ -1531,12 +1539,42 @@ bool Foam::couplingHook::exchange
             result = waitForImport(message);
         }
         imported = readClocks();
+    }
+
+    // The imported fields. Serial: the check copies the import block
+    // straight into them (alpha first keeps its old time, see
+    // primitiveFieldRef); decomposed: scattered after the check.
+    scalarField& alphaCells = alpha_.primitiveFieldRef();
+    scalarField& KslCells = Ksl_.primitiveFieldRef();
+    vectorField& UsCells = Us_.primitiveFieldRef();
+    static_assert
+    (
+        sizeof(vector) == 3*sizeof(double),
+        "a vector is its 3 components, back to back"
+    );
+    double* const importFields[] =
+    {
+        alphaCells.data(),
+        KslCells.data(),
+        reinterpret_cast<double*>(UsCells.data()),
+        kSu_.field().data(),
+        kSp_.field().data(),
+        epsSu_.field().data(),
+        epsSp_.field().data()
+    };
+    const bool serial = !Pstream::parRun();
+
+    // Read and check on the master
+    const double* imp = nullptr;
+    if (master)
+    {
         if (result == proceed)
         {
             message = readImport(imp);
             if (message.empty())
             {
-                message = checkImport(imp);
+                message =
+                    checkImport(imp, serial ? importFields : nullptr);
             }
             result = message.empty() ? proceed : failed;
         }
@@ -1550,19 +1588,20 @@ bool Foam::couplingHook::exchange
     }
 
     // Scatter alpha, Ksl, Us(3), kSu, kSp, epsSu, epsSp
-    auto from = [&](const std::size_t doublesPerCell) -> const double*
+    if (!serial)
     {
-        return master ? imp + doublesPerCell*n : nullptr;
-    };
-    scalarField& alphaCells = alpha_.primitiveFieldRef();
-    scalarField& KslCells = Ksl_.primitiveFieldRef();
-    scatterGlobal(from(0), alphaCells);
-    scatterGlobal(from(1), KslCells);
-    scatterGlobal(from(2), Us_.primitiveFieldRef());
-    scatterGlobal(from(5), kSu_.field());
-    scatterGlobal(from(6), kSp_.field());
-    scatterGlobal(from(7), epsSu_.field());
-    scatterGlobal(from(8), epsSp_.field());
+        auto from = [&](const std::size_t doublesPerCell) -> const double*
+        {
+            return master ? imp + doublesPerCell*n : nullptr;
+        };
+        scatterGlobal(from(0), alphaCells);
+        scatterGlobal(from(1), KslCells);
+        scatterGlobal(from(2), UsCells);
+        scatterGlobal(from(5), kSu_.field());
+        scatterGlobal(from(6), kSp_.field());
+        scatterGlobal(from(7), epsSu_.field());
+        scatterGlobal(from(8), epsSp_.field());
+    }
 
     // Clamp alpha and derive Kd in place (the values of max(alpha, alphaMin)
     // and Ksl/rhoGas, without their temporary fields)

@@ -243,8 +243,8 @@ private:
         template<class Type>
         void gatherGlobal(const UList<Type>& local, double* dst) const;
 
-        //- Scatter a global-order array of doubles (master) to the ranks.
-        //  Serial: a plain copy.
+        //- Scatter a global-order array of doubles (master) to the ranks
+        //  of a decomposed run (serial: checkImport copies)
         template<class Type>
         void scatterGlobal(const double* src, UList<Type>& local) const;
 
@@ -277,8 +277,14 @@ private:
         //  read into importBytes_ (file); error message or empty
         std::string readImport(const double*& importBlock);
 
-        //- Master: check the imported arrays; error message or empty
-        std::string checkImport(const double* imp) const;
+        //- Master: check the imported arrays; error message or empty.
+        //  With copyTo (serial: the 7 imported fields' storage), each array
+        //  is copied there on the way (one pass over the block).
+        std::string checkImport
+        (
+            const double* imp,
+            double* const* copyTo
+        ) const;
 
         //- Master: read the engine's status, pid, host and message
         bool readPeer(peerState& peer) const;
