@@ -258,7 +258,8 @@ fn make_case(m: usize, steps: usize) -> PathBuf {
                 "{}application cylflowFoam;\nstartFrom startTime;\nstartTime 0;\nstopAt endTime;\n\
                  endTime {end};\ndeltaT {dt};\nwriteControl timeStep;\nwriteInterval 1000000;\n\
                  writeFormat binary;\nwritePrecision 17;\nwriteCompression off;\ntimeFormat general;\n\
-                 timePrecision 9;\nrunTimeModifiable false;\n",
+                 timePrecision 9;\nrunTimeModifiable false;\n\
+                 DebugSwitches {{ couplingHook 1; }}\n",
                 head("dictionary", "controlDict")
             ),
         ),
