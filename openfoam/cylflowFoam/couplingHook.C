@@ -1464,7 +1464,8 @@ bool Foam::couplingHook::exchange
 (
     const volVectorField& U,
     const volScalarField& p,
-    const turbulenceModel& turbulence
+    const turbulenceModel& turbulence,
+    const std::function<void()>& afterImport
 )
 {
     const clockReading started = readClocks();
@@ -1617,6 +1618,8 @@ bool Foam::couplingHook::exchange
     alpha_.correctBoundaryConditions();
     Ksl_.correctBoundaryConditions();
     Us_.correctBoundaryConditions();
+
+    afterImport();
 
     recordTiming(started, exported, imported, readClocks());
 

@@ -35,7 +35,7 @@ Description
     Timing: the master times the solver side of every exchange with the
     wall clock and its thread's CPU clock, split into export (gather and
     publish), waiting for the engine, and import (read, check, scatter,
-    clamp, Kd), and logs at the end one line of means over the exchanges
+    clamp, Kd, and the solver's flux update afterImport), and logs at the end one line of means over the exchanges
     after the first (which pays the first touch of the buffers):
     \verbatim
         couplingHook timing: 19 exchanges after the first; ms per exchange:
@@ -63,6 +63,7 @@ SourceFiles
 #include "turbulenceModel.H"
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -366,13 +367,16 @@ public:
         );
 
         //- Coupling step: export the current fields, import the particle
-        //  fields. Returns false if the engine has finished (stop cleanly);
+        //  fields, then call afterImport (the solver's update of what
+        //  depends on alpha, timed as part of the import). Returns false if
+        //  the engine has finished (stop cleanly, afterImport not called);
         //  FatalError on all ranks on any failure.
         bool exchange
         (
             const volVectorField& U,
             const volScalarField& p,
-            const turbulenceModel& turbulence
+            const turbulenceModel& turbulence,
+            const std::function<void()>& afterImport
         );
 
         //- End of the run: status done, release the transport

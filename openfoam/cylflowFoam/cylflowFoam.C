@@ -46,6 +46,8 @@ Description
 #include "couplingHook.H"
 #include "gasFlux.H"
 
+#include <functional>
+
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
 int main(int argc, char *argv[])
@@ -71,6 +73,14 @@ int main(int argc, char *argv[])
 
     // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
+    // After each import the alpha-weighted fluxes follow the new alpha; the
+    // couplingHook runs this as the last part of the exchange (and times it)
+    const std::function<void()> updateFluxes = [&]()
+    {
+        alphaf = fvc::interpolate(alpha);
+        phi = alphaf*phiGas;
+    };
+
     Info<< "\nStarting time loop\n" << endl;
 
     while (runTime.loop())
@@ -82,14 +92,11 @@ int main(int argc, char *argv[])
         // the k/epsilon sources, held fixed over the coupling interval
         if (coupling.couplingStep())
         {
-            if (!coupling.exchange(U, p, turbulence()))
+            if (!coupling.exchange(U, p, turbulence(), updateFluxes))
             {
                 Info<< "The particle engine has finished: stopping" << endl;
                 break;
             }
-
-            alphaf = fvc::interpolate(alpha);
-            phi = alphaf*phiGas;
         }
 
         #include "gasCourantNo.H"
