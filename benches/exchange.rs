@@ -11,10 +11,10 @@
 //! exchange before every step) the couplingHook times its side of every
 //! exchange with the wall clock and its CPU clock and logs, at the end, means
 //! over the exchanges after the first (warm-up): export (gather + publish),
-//! import (read, check, scatter, clamp, Kd), waiting for this process, and the
-//! fluid step without the exchange over the same steps. Own work / step is the
-//! ratio of two clocks of one run, which load on the machine shifts far less
-//! than either figure. Each run is repeated and the minimum of each figure
+//! import (read, check, scatter, clamp, Kd, the solver's alphaf/phi update),
+//! waiting for this process, and the fluid step without the exchange over the
+//! same steps. Own work / step is the ratio of two clocks of one run, which
+//! load on the machine shifts far less than either figure. Each run is repeated and the minimum of each figure
 //! taken (other load only ever adds time).
 //!
 //! Engine: this process's work per exchange (reading U, writing all 9 import
@@ -197,7 +197,7 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
     }
     println!(
         "\nexport: gather U p grad(p) k epsilon nu + publish (file mode: write + fsync + rename);\n\
-         import: read + check + scatter + clamp + Kd; own = export + import (wall), own CPU its CPU time;\n\
+         import: read + check + scatter + clamp + Kd + alphaf/phi update; own = export + import (wall), own CPU its CPU time;\n\
          waiting: the solver waiting for the engine's answer; step: one fluid step without the exchange;\n\
          own/step: wall over wall; CPU/CPU: the same in CPU time (less sensitive to other load);\n\
          engine: this process's work per exchange (read U, write the import block, publish).\n\
@@ -205,7 +205,8 @@ fn print_table(rows: &[Row], load_before: String, load_after: String) {
     );
     if rows.iter().any(|r| r.subtraction.is_some()) {
         println!(
-            "\nSubtraction method (earlier estimate, wall, (T_1 - T_S) / (S - 1) beside T_S / S):"
+            "\nSubtraction method (earlier estimate, wall, (T_1 - T_S) / (S - 1) beside T_S / S;\n\
+             two separate runs, whose difference other load on the machine easily swamps):"
         );
         for r in rows {
             if let Some((exch, step)) = r.subtraction {
