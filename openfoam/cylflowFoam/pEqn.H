@@ -64,6 +64,10 @@ if (coupling.active())
     // the face-momentum idea of OpenFOAM's Euler-Euler solvers
     // (twoPhaseEulerFoam, faceMomentum) taken to the volume flux.
     U = fvc::reconstruct(phi)/alpha;
+
+    // The pressure gradient this U balances in the cell's momentum equation
+    // (U = HbyA - alpha rAU grad p), for the particles' pressure force
+    coupling.storePressureGradient((HbyA() - U())/rAUalpha());
 }
 else
 {
