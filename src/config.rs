@@ -135,16 +135,25 @@ fn default_substeps() -> usize {
     4
 }
 
-/// One particle class.
+/// One particle class: a cylinder (`length`, `diameter`, `nElements`) or,
+/// with `shape sphere;`, a sphere of diameter `diameter` (one element, no
+/// `length`; internally a class with `length == 0`,
+/// [`ParticleClass::is_sphere`]).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields, rename_all = "camelCase")]
 pub struct ClassDict {
-    pub length: f64,
+    /// `cylinder` (default) or `sphere`.
+    #[serde(default = "default_shape")]
+    pub shape: String,
+    /// Cylinder length (m); not given for spheres.
+    #[serde(default)]
+    pub length: Option<f64>,
     pub diameter: f64,
     pub density: f64,
-    /// Elements along the axis; default 4 (see README: accuracy measurements).
-    #[serde(default = "default_elements")]
-    pub n_elements: usize,
+    /// Elements along the axis; default 4 for cylinders (see README:
+    /// accuracy measurements), 1 (the only value allowed) for spheres.
+    #[serde(default)]
+    pub n_elements: Option<usize>,
     /// Number of cylinders of this class (or give totalMass).
     #[serde(default)]
     pub number: Option<usize>,
@@ -155,6 +164,32 @@ pub struct ClassDict {
 
 fn default_elements() -> usize {
     4
+}
+
+fn default_shape() -> String {
+    "cylinder".into()
+}
+
+impl ClassDict {
+    pub fn is_sphere(&self) -> bool {
+        self.shape == "sphere"
+    }
+    /// The class's length: 0 for a sphere.
+    pub fn length(&self) -> f64 {
+        if self.is_sphere() {
+            0.0
+        } else {
+            self.length.unwrap_or(f64::NAN)
+        }
+    }
+    /// The element count: given, or 4 for cylinders and 1 for spheres.
+    pub fn elements(&self) -> usize {
+        self.n_elements.unwrap_or(if self.is_sphere() {
+            1
+        } else {
+            default_elements()
+        })
+    }
 }
 
 /// Gas for frozen runs.
@@ -250,8 +285,39 @@ impl CloudProperties {
             return bad("classes".into(), "expected at least one particle class");
         }
         for (name, c) in &self.classes {
+            match c.shape.as_str() {
+                "cylinder" => {
+                    if c.length.is_none() {
+                        return bad(
+                            format!("classes.{name}.length"),
+                            "expected the cylinder length (m) (or `shape sphere;`)",
+                        );
+                    }
+                }
+                "sphere" => {
+                    if c.length.is_some() {
+                        return bad(
+                            format!("classes.{name}.length"),
+                            "a sphere has no length; expected only `diameter` with `shape sphere;`",
+                        );
+                    }
+                    if c.elements() != 1 {
+                        return bad(
+                            format!("classes.{name}.nElements"),
+                            "a sphere is one element; expected `nElements 1;` or none",
+                        );
+                    }
+                }
+                other => {
+                    return bad(
+                        format!("classes.{name}.shape"),
+                        &format!("expected `cylinder` or `sphere`, found `{other}`"),
+                    );
+                }
+            }
+            let length = if c.is_sphere() { 1.0 } else { c.length() };
             for (key, v) in [
-                ("length", c.length),
+                ("length", length),
                 ("diameter", c.diameter),
                 ("density", c.density),
             ] {
@@ -262,7 +328,7 @@ impl CloudProperties {
                     );
                 }
             }
-            if c.n_elements == 0 || c.n_elements > 64 {
+            if c.elements() == 0 || c.elements() > 64 {
                 return bad(
                     format!("classes.{name}.nElements"),
                     "expected a whole number from 1 to 64",
@@ -338,10 +404,10 @@ impl CloudProperties {
             .map(|(name, c)| {
                 let class = ParticleClass {
                     name: name.clone(),
-                    length: c.length,
+                    length: c.length(),
                     diameter: c.diameter,
                     density: c.density,
-                    n_elements: c.n_elements,
+                    n_elements: c.elements(),
                 };
                 let n = match (c.number, c.total_mass) {
                     (Some(n), _) => n,
@@ -351,5 +417,76 @@ impl CloudProperties {
                 (class, n)
             })
             .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(classes: &str) -> Result<CloudProperties> {
+        let text = format!(
+            "classes {{ {classes} }}\ninjection {{ type random; min (0 0 0); max (1 1 1); }}\n"
+        );
+        let path = Path::new("constant/cylinderCloudProperties");
+        let p: CloudProperties = crate::foam::from_str(&text, path)?;
+        p.validate(path)?;
+        Ok(p)
+    }
+
+    fn input_error(classes: &str) -> (String, String) {
+        match parse(classes) {
+            Err(Error::Input { entry, message, .. }) => (entry, message),
+            other => panic!("expected an input error, got {other:?}"),
+        }
+    }
+
+    /// `shape sphere;` gives a one-element class with length 0, volume
+    /// pi d^3 / 6 and the solid-sphere inertia 2 m R^2 / 5 (exact up to rounding).
+    #[test]
+    fn sphere_class() {
+        let p = parse("bead { shape sphere; diameter 1e-3; density 2500; number 3; }").unwrap();
+        let (c, n) = &p.particle_classes()[0];
+        assert_eq!(*n, 3);
+        assert!(c.is_sphere());
+        assert_eq!(c.n_elements, 1);
+        let v = std::f64::consts::PI * 1e-9 / 6.0;
+        assert!((c.volume() / v - 1.0).abs() < 1e-14);
+        assert!((c.equivalent_diameter() / 1e-3 - 1.0).abs() < 1e-14);
+        let i = 0.4 * c.mass() * 0.25e-6;
+        assert!((c.inertia_axial() / i - 1.0).abs() < 1e-14);
+        assert!((c.inertia_transverse() / i - 1.0).abs() < 1e-14);
+    }
+
+    /// A cylinder class is unchanged: default 4 elements, volume pi d^2 L / 4.
+    #[test]
+    fn cylinder_class_defaults() {
+        let p = parse("rod { length 3e-3; diameter 1e-3; density 2500; number 1; }").unwrap();
+        let (c, _) = &p.particle_classes()[0];
+        assert!(!c.is_sphere());
+        assert_eq!(c.n_elements, 4);
+    }
+
+    #[test]
+    fn bad_sphere_and_shape_input() {
+        let (e, m) =
+            input_error("bead { shape sphere; length 1e-3; diameter 1e-3; density 1; number 1; }");
+        assert_eq!(e, "classes.bead.length");
+        assert!(m.contains("no length"), "{m}");
+        let (e, m) =
+            input_error("bead { shape sphere; nElements 2; diameter 1e-3; density 1; number 1; }");
+        assert_eq!(e, "classes.bead.nElements");
+        assert!(m.contains("one element"), "{m}");
+        let (e, m) = input_error("bead { shape cube; diameter 1e-3; density 1; number 1; }");
+        assert_eq!(e, "classes.bead.shape");
+        assert!(
+            m.contains("`cylinder` or `sphere`") && m.contains("cube"),
+            "{m}"
+        );
+        let (e, m) = input_error("rod { diameter 1e-3; density 1; number 1; }");
+        assert_eq!(e, "classes.rod.length");
+        assert!(m.contains("cylinder length"), "{m}");
+        let (e, _) = input_error("bead { shape sphere; diameter -1; density 1; number 1; }");
+        assert_eq!(e, "classes.bead.diameter");
     }
 }

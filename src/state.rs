@@ -21,7 +21,8 @@ pub type Quat = UnitQuaternion<f64>;
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ParticleClass {
     pub name: String,
-    /// Cylinder length L (m).
+    /// Cylinder length L (m); 0 for a sphere of diameter `diameter` (one
+    /// element, see [`ParticleClass::is_sphere`]).
     pub length: f64,
     /// Cylinder diameter d (m).
     pub diameter: f64,
@@ -35,18 +36,35 @@ impl ParticleClass {
     pub fn radius(&self) -> f64 {
         0.5 * self.diameter
     }
+    /// A sphere class: `length == 0` (the `shape sphere;` classes of the
+    /// case dictionary); collisions and walls treat it as the sphere of
+    /// diameter d too.
+    pub fn is_sphere(&self) -> bool {
+        self.length == 0.0
+    }
+    /// pi d^2 L / 4 for a cylinder, pi d^3 / 6 for a sphere.
     pub fn volume(&self) -> f64 {
+        if self.is_sphere() {
+            return std::f64::consts::PI * self.diameter.powi(3) / 6.0;
+        }
         std::f64::consts::PI * self.radius().powi(2) * self.length
     }
     pub fn mass(&self) -> f64 {
         self.density * self.volume()
     }
-    /// Solid cylinder: I_axial = m R^2 / 2 (physics.md, rigid bodies).
+    /// Solid cylinder: I_axial = m R^2 / 2 (physics.md, rigid bodies);
+    /// solid sphere: 2 m R^2 / 5.
     pub fn inertia_axial(&self) -> f64 {
+        if self.is_sphere() {
+            return 0.4 * self.mass() * self.radius().powi(2);
+        }
         0.5 * self.mass() * self.radius().powi(2)
     }
-    /// Solid cylinder: I_transverse = m (3 R^2 + L^2) / 12.
+    /// Solid cylinder: I_transverse = m (3 R^2 + L^2) / 12; solid sphere: 2 m R^2 / 5.
     pub fn inertia_transverse(&self) -> f64 {
+        if self.is_sphere() {
+            return 0.4 * self.mass() * self.radius().powi(2);
+        }
         self.mass() * (3.0 * self.radius().powi(2) + self.length.powi(2)) / 12.0
     }
     /// Body-frame inertia tensor diag(I_t, I_t, I_a).

@@ -166,9 +166,45 @@ fn one_element_sphere_schiller_naumann() {
     assert!(err.abs() < 0.01);
 }
 
-/// Gidaspow in a dense suspension (alpha_g = 0.6, Ergun branch) and Di Felice at
-/// alpha = 0.9, isotropic elements: hindered terminal velocities against
-/// K/alpha_s V u = weight and the Di Felice force solved here. Note the
+/// A true sphere class (`length == 0`, one element, volume pi d^3/6) with
+/// Gidaspow drag in dilute gas settles at the Schiller-Naumann terminal
+/// velocity of the sphere of diameter d, with no anisotropic split (the
+/// default `Anisotropic` element drag is isotropic for a sphere), and does
+/// not drift sideways. Tolerance 1 % (transient e^-40).
+#[test]
+fn true_sphere_schiller_naumann() {
+    let (d, rho_p) = (1e-3, 1500.0);
+    let vol = PI * d * d * d / 6.0;
+    let weight = (rho_p - RHO_G) * vol * G;
+    let u_t = solve(weight, |u| {
+        let re = RHO_G * d * u / MU;
+        3.0 * PI * MU * d * u * (1.0 + 0.15 * re.powf(0.687))
+    });
+    let settings = ForceSettings {
+        drag_model: DragModelName::Gidaspow,
+        ..Default::default()
+    };
+    let mut c = cloud_with(0.0, d, rho_p, 1, quat_from_euler(0.2, 0.7, 0.1));
+    assert!(c.classes[0].is_sphere());
+    assert!((c.classes[0].mass() / (rho_p * vol) - 1.0).abs() < 1e-14);
+    let hist = settle(
+        &mut c,
+        &settings,
+        GasSample::at_rest(RHO_G, MU, Vec3::new(0.0, 0.0, -G)),
+        u_t / G / 20.0,
+        800,
+    );
+    let err = -hist.last().unwrap() / u_t - 1.0;
+    println!("true sphere: terminal {u_t:.5} m/s, rel. error {err:.2e}");
+    assert!(err.abs() < 0.01, "{err}");
+    assert!(c.vel[0].xy().norm() < 1e-9 * u_t);
+}
+
+/// Gidaspow in a dense suspension (alpha_g = 0.6, Ergun branch, on the
+/// surface-volume diameter Phi d_v: Ergun 1952, Kunii & Levenspiel eq. 3.5)
+/// and Di Felice at alpha = 0.9 (on d_v), isotropic elements: hindered
+/// terminal velocities against K/alpha_s V u = weight and the Di Felice force
+/// solved here. Note the
 /// pressure-gradient force here is the hydrostatic -V rho_g g only (a single
 /// particle in a fixed suspension). Tolerance 1 % (transient e^-40).
 #[test]
@@ -177,10 +213,13 @@ fn hindered_settling_gidaspow_ergun_and_di_felice() {
     let vol = PI / 4.0 * d * d * l;
     let d_v = (6.0 * vol / PI).cbrt();
     let weight = (rho_p - RHO_G) * vol * G;
+    // Sphericity: surface of the volume-equivalent sphere over the cylinder's.
+    let phi = PI * d_v * d_v / (PI * d * l + 0.5 * PI * d * d);
+    let d_sv = phi * d_v;
     let alpha: f64 = 0.6;
     let u_erg = solve(weight, |u| {
         let a_s = 1.0 - alpha;
-        (150.0 * a_s * MU / (alpha * d_v * d_v) + 1.75 * RHO_G * u / d_v) * vol * u
+        (150.0 * a_s * MU / (alpha * d_sv * d_sv) + 1.75 * RHO_G * u / d_sv) * vol * u
     });
     let alpha_df: f64 = 0.9;
     let u_df = solve(weight, |u| {

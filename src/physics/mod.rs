@@ -215,6 +215,17 @@ impl ForceSettings {
             ));
         }
         for c in classes {
+            if c.is_sphere() {
+                if !(c.diameter > 0.0 && c.density > 0.0 && c.n_elements == 1) {
+                    return Err(Error::input(
+                        file,
+                        format!("particle class {}", c.name),
+                        "a sphere needs diameter, density > 0 and exactly one element",
+                    ));
+                }
+                // Stokes' law 3 pi mu d U for the Stokes model (stokes::Resistances::for_sphere).
+                continue;
+            }
             if !(c.length > 0.0 && c.diameter > 0.0 && c.density > 0.0 && c.n_elements >= 1) {
                 return Err(Error::input(
                     file,

@@ -2,7 +2,7 @@
 //! Press 1994, ch. 5; the K_sg of the paper's Eq. 2, its ref. [17]):
 //!
 //! - gas fraction `alpha_g < 0.8`, Ergun (1952):
-//!   `K = 150 alpha_s^2 mu / (alpha_g d^2) + 1.75 alpha_s rho |u_r| / d`;
+//!   `K = 150 alpha_s^2 mu / (alpha_g (Phi d)^2) + 1.75 alpha_s rho |u_r| / (Phi d)`;
 //! - `alpha_g >= 0.8`, Wen & Yu (1966):
 //!   `K = 3/4 C_D alpha_s alpha_g rho |u_r| alpha_g^-2.65 / d`, with the
 //!   Schiller-Naumann `C_D = 24/(alpha_g Re) (1 + 0.15 (alpha_g Re)^0.687)`
@@ -11,23 +11,52 @@
 //! K is per unit mixture volume; a particle of volume V gets
 //! `F = K V / alpha_s u_r` so that the elements of a cell sum to `K V_cell u_r`.
 //! We evaluate `K / alpha_s` directly, which stays finite as `alpha_s -> 0`
-//! (Wen-Yu) and avoids dividing by zero. The diameter is the cylinder's
-//! volume-equivalent diameter d_v (Gidaspow's law is written for spheres; the
-//! orientation dependence is added by the Hoelzer-Sommerfeld split, see
-//! [`super`]). The switch at 0.8 is discontinuous as in the original.
+//! (Wen-Yu) and avoids dividing by zero. The diameter d is the particle's
+//! volume-equivalent diameter d_v; the orientation dependence is added by the
+//! Hoelzer-Sommerfeld split (see [`super`]). The switch at 0.8 is
+//! discontinuous as in the original.
+//!
+//! # Shape: sphericity in the Ergun branch, not in the Wen-Yu branch
+//!
+//! Ergun's packed-bed law is written for non-spherical particles on the
+//! surface-volume diameter `Phi d_v` (Ergun, Chem. Eng. Prog. 48 (1952) 89;
+//! Kunii & Levenspiel, *Fluidization Engineering*, 2nd ed. 1991, eq. 3.5;
+//! Gidaspow 1994 writes his Ergun branch with `phi_s d_p` too), Phi the
+//! sphericity (surface of the volume-equivalent sphere over the particle's
+//! surface): the viscous term scales with the wetted surface per volume
+//! squared, `(6 / (Phi d_v))^2`, the inertial one with its first power. Without
+//! Phi a bed of L = 3d rods (Phi = 0.78) would get 0.62 of its Ergun drop.
+//!
+//! The Wen-Yu branch keeps d_v without Phi: it is a single-particle drag
+//! (Schiller-Naumann on the volume-equivalent sphere) times the voidage
+//! function `alpha_g^-2.65` (Wen & Yu, Chem. Eng. Prog. Symp. Ser. 62 (1966)
+//! 100, fitted on Richardson-Zaki sedimentation of spheres). Putting Phi d_v
+//! there would make a dilute cylinder's Stokes drag 1/Phi^2 (1.65 for L = 3d)
+//! times the sphere's, while the Stokes resistance of such rods is 13 % above
+//! the d_v sphere's (Tirado & Garcia de la Torre, orientation average
+//! (F_par + 2 F_perp)/3 = 17.6 mu U d against 3 pi mu U d_v = 15.6 mu U d,
+//! see [`super::stokes`]): the dilute limit has to stay the
+//! single-particle law, which the settling tests check through the whole
+//! engine. The price is a larger jump at alpha_g = 0.8 for non-spheres
+//! (factor 1/Phi^2 on the viscous part), as large in relative terms as the
+//! original's jump for spheres at high Re; none for spheres (Phi = 1).
 
 use super::GasState;
 
 /// Returns `(beta, dlog)`: the whole-particle coefficient `beta = K V / alpha_s`
-/// (kg/s) and `d ln beta / d ln |u_r|`.
+/// (kg/s) and `d ln beta / d ln |u_r|`, for volume-equivalent diameter `d`,
+/// sphericity `phi` (1 for a sphere; used by the Ergun branch only, see the
+/// module doc) and particle volume `volume`.
 #[inline]
-pub fn beta(d: f64, volume: f64, gas: &GasState, w: f64) -> (f64, f64) {
+pub fn beta(d: f64, phi: f64, volume: f64, gas: &GasState, w: f64) -> (f64, f64) {
     let ag = gas.alpha;
     let a_s = 1.0 - ag;
     if ag < 0.8 {
-        // Ergun: K/alpha_s = 150 alpha_s mu/(alpha_g d^2) + 1.75 rho |u_r| / d.
-        let visc = 150.0 * a_s * gas.mu / (ag * d * d);
-        let inert = 1.75 * gas.rho * w / d;
+        // Ergun on the surface-volume diameter Phi d:
+        // K/alpha_s = 150 alpha_s mu/(alpha_g (Phi d)^2) + 1.75 rho |u_r| / (Phi d).
+        let d_sv = phi * d;
+        let visc = 150.0 * a_s * gas.mu / (ag * d_sv * d_sv);
+        let inert = 1.75 * gas.rho * w / d_sv;
         let k = visc + inert;
         (k * volume, if k > 0.0 { inert / k } else { 0.0 })
     } else {
@@ -53,7 +82,8 @@ mod tests {
     use super::*;
 
     /// In the dilute limit Wen-Yu is Schiller-Naumann: F = 3 pi mu d U (1 + 0.15 Re^0.687)
-    /// for a sphere of diameter d (exact identity, tolerance is rounding).
+    /// for a sphere of diameter d (exact identity, tolerance is rounding),
+    /// whatever the sphericity (it enters the Ergun branch only).
     #[test]
     fn dilute_limit_is_schiller_naumann() {
         let gas = GasState {
@@ -66,7 +96,28 @@ mod tests {
         let w = 0.7;
         let re = gas.rho * d * w / gas.mu;
         let f_sn = 3.0 * std::f64::consts::PI * gas.mu * d * w * (1.0 + 0.15 * re.powf(0.687));
-        let (b, _) = beta(d, v, &gas, w);
+        let (b, _) = beta(d, 0.7, v, &gas, w);
         assert!((b * w / f_sn - 1.0).abs() < 1e-12);
+    }
+
+    /// The Ergun branch is Ergun's law on Phi d: per unit bed volume
+    /// K u_r = 150 mu alpha_s^2 u_r / (alpha_g (Phi d)^2) + 1.75 rho alpha_s u_r^2 / (Phi d)
+    /// (Gidaspow's form; with u_r = U / alpha_g it is Ergun's dp/L). Exact
+    /// identity, tolerance is rounding.
+    #[test]
+    fn ergun_branch_uses_phi_d() {
+        let gas = GasState {
+            alpha: 0.45,
+            rho: 1.2,
+            mu: 1.8e-5,
+        };
+        let (d, phi, w): (f64, f64, f64) = (2e-3, 0.78, 0.3);
+        let v = std::f64::consts::PI * d.powi(3) / 6.0;
+        let a_s: f64 = 1.0 - gas.alpha;
+        let d_sv = phi * d;
+        let k = 150.0 * a_s * a_s * gas.mu / (gas.alpha * d_sv * d_sv)
+            + 1.75 * a_s * gas.rho * w / d_sv;
+        let (b, _) = beta(d, phi, v, &gas, w);
+        assert!((b / (k * v / a_s) - 1.0).abs() < 1e-12);
     }
 }

@@ -69,6 +69,18 @@ pub fn drag_coefficient(re: f64, phi: f64, phi_perp: f64, phi_par: f64) -> f64 {
 }
 
 impl Coefficients {
+    /// A sphere: Phi = Phi_perp = Phi_par = 1, `C_D Re = 24 + 3 sqrt(Re) + 0.42 Re`
+    /// in both directions (the correlation's sphere limit).
+    pub fn sphere() -> Self {
+        Coefficients {
+            a_par: 24.0,
+            c_par: 0.42,
+            a_perp: 24.0,
+            c_perp: 0.42,
+            b: 3.0,
+        }
+    }
+
     pub fn for_cylinder(length: f64, diameter: f64) -> Self {
         let (phi, perp0, par0) = cylinder_sphericities(length, diameter, false);
         let (_, perp90, par90) = cylinder_sphericities(length, diameter, true);
@@ -133,6 +145,19 @@ mod tests {
         let cd = drag_coefficient(re, 1.0, 1.0, 1.0);
         let expected = 24.0 / re + 3.0 / re.sqrt() + 0.42;
         assert!((cd - expected).abs() < 1e-14);
+    }
+
+    /// The sphere coefficients are the correlation at Phi = Phi_perp = Phi_par = 1
+    /// (rounding tolerance).
+    #[test]
+    fn sphere_coefficients_match_formula() {
+        let c = Coefficients::sphere();
+        for &re in &[0.1, 10.0, 3000.0] {
+            let (r_par, r_perp, _, _) = c.cd_re(re);
+            let cd = drag_coefficient(re, 1.0, 1.0, 1.0);
+            assert!((r_par / (re * cd) - 1.0).abs() < 1e-12);
+            assert!((r_perp / (re * cd) - 1.0).abs() < 1e-12);
+        }
     }
 
     /// The coefficient form reproduces drag_coefficient at both orientations.

@@ -76,6 +76,9 @@ pub struct ClassConstants {
     pub inertia_axial: f64,
     /// Volume-equivalent diameter d_v.
     pub d_v: f64,
+    /// Sphericity Phi = pi d_v^2 / surface (1 for a sphere): the Ergun
+    /// branch of Gidaspow works on Phi d_v ([`gidaspow`]).
+    pub sphericity: f64,
     /// Hoelzer-Sommerfeld coefficients, see [`hoelzer_sommerfeld::Coefficients`].
     pub hs: hoelzer_sommerfeld::Coefficients,
     /// Stokes resistances divided by mu, see [`stokes::Resistances`].
@@ -90,9 +93,13 @@ pub struct ClassConstants {
 
 impl ClassConstants {
     pub fn new(c: &ParticleClass) -> Self {
+        if c.is_sphere() {
+            return Self::sphere(c);
+        }
         let n = c.n_elements;
         let n_f = n.max(1) as f64;
         let l = c.length;
+        let d_v = c.equivalent_diameter();
         ClassConstants {
             n_elements: n,
             length: l,
@@ -103,13 +110,43 @@ impl ClassConstants {
             mass: c.mass(),
             inertia_transverse: c.inertia_transverse(),
             inertia_axial: c.inertia_axial(),
-            d_v: c.equivalent_diameter(),
+            d_v,
+            sphericity: PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter),
             hs: hoelzer_sommerfeld::Coefficients::for_cylinder(l, c.diameter),
             stokes: stokes::Resistances::for_cylinder(l, c.diameter),
             // Midpoints of N equal segments: (1/N) sum s_j^2 = L^2 (1 - 1/N^2) / 12.
             chain_second_moment: l * l * (1.0 - 1.0 / (n_f * n_f)) / 12.0,
             inv_n: 1.0 / n_f,
             inv_stokes_perp: 1.0 / stokes::Resistances::for_cylinder(l, c.diameter).perp,
+        }
+    }
+
+    /// A sphere class (`length == 0`, one element, see
+    /// [`ParticleClass::is_sphere`]): d_v = d, Phi = 1, isotropic
+    /// Hoelzer-Sommerfeld coefficients (all sphericities 1, so par = perp and
+    /// the isotropic models are not split), Stokes resistances of the sphere
+    /// (3 pi d, rotation pi d^3, [`stokes::Resistances::for_sphere`]) and no
+    /// chain moment (one element at the centre).
+    fn sphere(c: &ParticleClass) -> Self {
+        let d = c.diameter;
+        let st = stokes::Resistances::for_sphere(d);
+        ClassConstants {
+            n_elements: c.n_elements,
+            length: 0.0,
+            diameter: d,
+            aspect: 0.0,
+            volume: c.volume(),
+            element_volume: c.volume() / c.n_elements.max(1) as f64,
+            mass: c.mass(),
+            inertia_transverse: c.inertia_transverse(),
+            inertia_axial: c.inertia_axial(),
+            d_v: d,
+            sphericity: 1.0,
+            hs: hoelzer_sommerfeld::Coefficients::sphere(),
+            stokes: st,
+            chain_second_moment: 0.0,
+            inv_n: 1.0 / c.n_elements.max(1) as f64,
+            inv_stokes_perp: 1.0 / st.perp,
         }
     }
 }
@@ -119,7 +156,7 @@ impl ClassConstants {
 pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: f64) -> Resistance {
     match model {
         DragModelName::Gidaspow => {
-            let (beta, dlog) = gidaspow::beta(cc.d_v, cc.volume, gas, w);
+            let (beta, dlog) = gidaspow::beta(cc.d_v, cc.sphericity, cc.volume, gas, w);
             split_isotropic(cc, gas, w, beta, dlog)
         }
         DragModelName::DiFelice => {

@@ -40,6 +40,19 @@ pub struct Resistances {
 }
 
 impl Resistances {
+    /// A sphere of diameter d: Stokes' 3 pi mu d U in every direction and
+    /// Kirchhoff's 8 pi mu R^3 omega = pi mu d^3 omega about every axis
+    /// (Happel & Brenner, *Low Reynolds number hydrodynamics*, 1965, ch. 4 and 5).
+    pub fn for_sphere(diameter: f64) -> Self {
+        let d = diameter;
+        Resistances {
+            par: 3.0 * PI * d,
+            perp: 3.0 * PI * d,
+            rot_transverse: PI * d.powi(3),
+            rot_axial: PI * d.powi(3),
+        }
+    }
+
     pub fn for_cylinder(length: f64, diameter: f64) -> Self {
         let l = length;
         let p = (l / diameter).max(1.0);
