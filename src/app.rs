@@ -270,6 +270,18 @@ pub fn build_engine(
         spreading,
         extra_wall_patches: props.wall_patches.clone(),
     })?;
+    if let Some(model) = props.solids_stress.model(&file)? {
+        let Some(mesh) = engine.mesh.as_ref() else {
+            return Err(Error::input(
+                &file,
+                "solidsStress",
+                "the solids stress needs the case mesh (constant/polyMesh)",
+            ));
+        };
+        engine.solids_stress = Some(crate::physics::solids_stress::SolidsStress::new(
+            model, mesh,
+        ));
+    }
     if let Some(s) = state {
         engine.time = s.time;
         engine.step = s.step;

@@ -42,6 +42,9 @@ pub struct CloudProperties {
     pub collisions: crate::collide::CollisionSettings,
     #[serde(default)]
     pub walls: crate::walls::WallSettings,
+    /// Particle normal stress for dense beds ([`crate::physics::solids_stress`]).
+    #[serde(default)]
+    pub solids_stress: crate::physics::solids_stress::SolidsStressDict,
     #[serde(default)]
     pub turbulence: TurbulenceDict,
     #[serde(default)]
@@ -382,6 +385,7 @@ impl CloudProperties {
                 "expected `random`, `vertical` or `horizontal`",
             );
         }
+        self.solids_stress.model(path)?;
         if let Some(r) = &self.run
             && !(r.delta_t > 0.0 && r.end_time > 0.0 && r.write_interval > 0.0)
         {

@@ -147,6 +147,9 @@ pub struct Engine {
     pub counters: RunCounters,
     pub last_collisions: CollisionStats,
     pub last_walls: WallStats,
+    /// Solids stress for dense beds (`solidsStress` of the case dictionary),
+    /// added to the particle forces every step; None when off.
+    pub solids_stress: Option<crate::physics::solids_stress::SolidsStress>,
     // Reusable per-step buffers (sized once: no allocation inside a step).
     forces: ForceWorkspace,
     samples: Vec<GasSample>,
@@ -264,6 +267,7 @@ impl Engine {
             counters: RunCounters::default(),
             last_collisions: CollisionStats::default(),
             last_walls: WallStats::default(),
+            solids_stress: None,
             forces: ForceWorkspace::new(),
             samples: Vec::new(),
             elem_fluct: Vec::new(),
@@ -314,6 +318,12 @@ impl Engine {
                 &mut self.forces,
             )
         )?;
+        if let (Some(ss), Some(mesh)) = (self.solids_stress.as_mut(), self.mesh.as_ref()) {
+            stage!(
+                self.times.forces,
+                ss.apply(mesh, &self.elem_volume, &mut self.cloud)
+            )?;
+        }
         stage!(
             self.times.integrate,
             crate::dynamics::advance(&mut self.cloud, &self.forces, dt)

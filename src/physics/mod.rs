@@ -56,6 +56,7 @@
 pub mod drag;
 pub mod elements;
 mod forces;
+pub mod solids_stress;
 
 pub use drag::DragModelName;
 pub use elements::DEFAULT_ELEMENTS;

@@ -1,0 +1,130 @@
+//! Harris & Crighton (1994) particle normal stress, in the form used by the
+//! MP-PIC method with stochastic (or no) collisions (D. M. Snider, "An
+//! incompressible three-dimensional multiphase particle-in-cell model for
+//! dense particle flows", J. Comput. Phys. 170 (2001) 523-549, eq. 13; S. E.
+//! Harris & D. G. Crighton, J. Fluid Mech. 266 (1994) 243-276; Auzerais,
+//! Jackson & Russel, J. Fluid Mech. 195 (1988) 437 for the form):
+//!
+//! `tau(theta) = P_s theta^beta / max(theta_cp - theta, eps (1 - theta))`
+//!
+//! with theta the solids volume fraction, theta_cp the close-packing fraction
+//! where the stress diverges, P_s (Pa) its scale, beta (2..5 in Snider 2001)
+//! the exponent, and eps a small number that keeps the denominator positive
+//! at and beyond close packing. The defaults are those of MFIX's MP-PIC
+//! implementation of Snider's model (keywords `PSFAC_FRIC_PIC = 100` Pa,
+//! `FRIC_EXP_PIC = 3`, `FRIC_NON_SING_FAC = 1e-7`, MFIX 2016+ keyword
+//! documentation) with theta_cp = 0.6, a random loose packing of spheres
+//! (the value of the case dictionary example in README.md).
+//!
+//! A caution that the defaults do not show: on a mesh the solids fraction of
+//! a cell jumps by `V_p / V_cell` when one particle enters it (0.008 for 1 mm
+//! spheres in 4 mm cells). Crossing theta_cp by such a jump with eps = 1e-7
+//! raises tau by a factor ~1e5 in one step; eps should then be at least that
+//! jump (the bed tests use eps = 0.01, see `tests/coupled_bed.rs`).
+
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// The model constants.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct HarrisCrighton {
+    /// Pressure scale P_s (Pa).
+    pub p_s: f64,
+    /// Exponent beta.
+    pub beta: f64,
+    /// Close-packing solids fraction theta_cp.
+    pub theta_cp: f64,
+    /// Denominator floor factor eps.
+    pub eps: f64,
+}
+
+impl Default for HarrisCrighton {
+    /// MFIX's defaults for Snider's model, see the module doc.
+    fn default() -> Self {
+        HarrisCrighton {
+            p_s: 100.0,
+            beta: 3.0,
+            theta_cp: 0.6,
+            eps: 1e-7,
+        }
+    }
+}
+
+impl HarrisCrighton {
+    /// Checks the constants; `file` names the dictionary in the error.
+    pub fn validate(&self, file: &Path) -> Result<()> {
+        let bad = |entry: &str, msg: String| Err(Error::input(file, entry, msg));
+        if !(self.p_s.is_finite() && self.p_s > 0.0) {
+            return bad(
+                "solidsStress.Ps",
+                format!("expected a positive pressure (Pa), found {}", self.p_s),
+            );
+        }
+        if !(self.beta.is_finite() && self.beta >= 0.0) {
+            return bad(
+                "solidsStress.beta",
+                format!("expected an exponent >= 0, found {}", self.beta),
+            );
+        }
+        if !(self.theta_cp > 0.0 && self.theta_cp < 1.0) {
+            return bad(
+                "solidsStress.thetaCp",
+                format!(
+                    "expected a close-packing fraction in (0, 1), found {}",
+                    self.theta_cp
+                ),
+            );
+        }
+        if !(self.eps > 0.0 && self.eps < 1.0) {
+            return bad(
+                "solidsStress.eps",
+                format!("expected 0 < eps < 1, found {}", self.eps),
+            );
+        }
+        Ok(())
+    }
+
+    /// The particle normal stress tau (Pa) at solids fraction `theta`
+    /// (clamped to [0, 1)).
+    #[inline]
+    pub fn stress(&self, theta: f64) -> f64 {
+        let t = theta.clamp(0.0, 1.0 - 1e-12);
+        let den = (self.theta_cp - t).max(self.eps * (1.0 - t));
+        self.p_s * t.powf(self.beta) / den
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against the formula written out: below close packing the first
+    /// denominator, beyond it the eps floor (exact up to rounding); zero at
+    /// theta = 0 and increasing.
+    #[test]
+    fn matches_the_analytic_formula() {
+        let m = HarrisCrighton {
+            p_s: 5.0,
+            beta: 3.0,
+            theta_cp: 0.6,
+            eps: 1e-2,
+        };
+        for &t in &[0.1f64, 0.3, 0.55, 0.59] {
+            let expected = 5.0 * t.powi(3) / (0.6 - t);
+            assert!((m.stress(t) / expected - 1.0).abs() < 1e-13, "theta {t}");
+        }
+        for &t in &[0.5999f64, 0.6, 0.62] {
+            let expected = 5.0 * t.powi(3) / (0.6f64 - t).max(1e-2 * (1.0 - t));
+            assert!((m.stress(t) / expected - 1.0).abs() < 1e-13, "theta {t}");
+        }
+        // At 0.62 the floor applies: 5 0.62^3 / (0.01 0.38).
+        assert!((m.stress(0.62) / (5.0 * 0.62f64.powi(3) / 0.0038) - 1.0).abs() < 1e-13);
+        assert_eq!(m.stress(0.0), 0.0);
+        let mut last = 0.0;
+        for k in 1..100 {
+            let s = m.stress(k as f64 * 0.007);
+            assert!(s > last);
+            last = s;
+        }
+    }
+}
