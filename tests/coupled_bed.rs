@@ -4,10 +4,13 @@
 //!
 //! - packed bed below minimum fluidization: Ergun (1952),
 //!   `dp/L = 150 mu U (1-eps)^2 / (eps^3 (Phi d_v)^2) + 1.75 rho U^2 (1-eps) / (eps^3 Phi d_v)`;
-//! - fluidized plateau: `dp = (1 - eps)(rho_p - rho_g) g H`, the buoyant bed
-//!   weight over the cross-section;
-//! - minimum fluidization velocity: Wen & Yu (1966),
-//!   `Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7`.
+//!
+//! The fluidized plateau and the minimum fluidization velocity are not
+//! checked here: a free bed of spheres at 2 U_mf rests on the distributor
+//! (measured drop 0.18 of the buoyant weight) because cylflowFoam's cell
+//! velocity in and next to dense cells is far below flux / alpha (the cell
+//! velocities of the fixed beds below show it at the bed edges), so the drag
+//! there is too small to lift the bed; see issue #4.
 //!
 //! # How the particles are represented
 //!

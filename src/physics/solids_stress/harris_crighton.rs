@@ -18,9 +18,14 @@
 //!
 //! A caution that the defaults do not show: on a mesh the solids fraction of
 //! a cell jumps by `V_p / V_cell` when one particle enters it (0.008 for 1 mm
-//! spheres in 4 mm cells). Crossing theta_cp by such a jump with eps = 1e-7
-//! raises tau by a factor ~1e5 in one step; eps should then be at least that
-//! jump (the bed tests use eps = 0.01, see `tests/coupled_bed.rs`).
+//! spheres in 4 mm cells), and the stress jumps by its slope times that. Near
+//! theta_cp the slope `P_s theta^beta / (theta_cp - theta)^2` is unbounded
+//! but for eps: crossing theta_cp by such a jump with eps = 1e-7 raises tau
+//! by a factor ~1e5 in one step. eps caps the slope (the denominator never
+//! falls below `eps (1 - theta)`); `tests/physics_solids_stress.rs` uses
+//! eps = 0.05 with P_s = 5 Pa (slope at most about 3e3 Pa per unit theta,
+//! a kick of a few Pa per bead crossing a face); eps = 0.01 kept the poured
+//! bed there agitated at 1 m/s.
 
 use crate::error::{Error, Result};
 use std::path::Path;

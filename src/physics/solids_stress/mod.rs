@@ -15,15 +15,25 @@
 //!   their cell, the deposit's own counting code ([`crate::coupling::bins`],
 //!   [`crate::coupling::volume::count_solid_volume`]; the `spread` option of
 //!   the gas fraction is not applied here), divided by the cell volume;
-//! - grad(tau) per cell by Gauss' theorem, `(1/V_c) sum_f tau_f S_f`, with
-//!   tau_f linearly interpolated between the two cells of an internal face
-//!   (weights from the distances of the cell centres to the face along its
-//!   normal) and `tau_f = tau_c` on boundary faces (zero gradient: a wall or
-//!   distributor adds no stress of its own, the particles rest on it through
-//!   the wall impacts);
-//! - the cell value of grad(tau) and theta of the element's cell used for the
-//!   element (no interpolation to the element position: the cells hold many
-//!   particles in the beds this is for).
+//! - grad(tau) at the element from the normal gradients on the faces of its
+//!   cell, `(tau_nb - tau_c) / d` (d the distance of the two cell centres
+//!   along the face normal; 0 on boundary faces: zero gradient, a wall or
+//!   distributor carries the bed's stress through it), interpolated to the
+//!   element position (on a hex, linearly between opposite faces;
+//!   [`SolidsStress::gradient_at`]), as Snider (2001) evaluates the stress
+//!   gradient on cell faces and interpolates it to the particles; theta of
+//!   the element's cell in the denominator.
+//!
+//! Why not the cell-centred Gauss gradient `(1/V_c) sum_f tau_f S_f`
+//! ([`SolidsStress::gradient`], kept for output and diagnostics): on a
+//! uniform mesh it is the central difference `(tau_{c+1} - tau_{c-1}) / 2h`,
+//! blind to the cell's own stress. A dense cell between sparse ones then
+//! pushes its neighbours' particles away and keeps its own, which is
+//! unstable (odd-even decoupling): with it, the poured bed of
+//! `tests/physics_solids_stress.rs` piled cells up beyond theta_cp and blew
+//! up within 0.075 s (measured: particles ejected through the walls). The face
+//! gradients interpolated to the element see the jump at the cell's own
+//! faces and spread a dense cell out.
 //!
 //! The force is added to the particle's total force and torque (about the
 //! centroid, through the element offsets) after the gas force stage; it is
@@ -141,6 +151,11 @@ pub struct SolidsStress {
     pub grad: Vec<Vec3>,
     /// Per internal face: weight of the owner in the face interpolation.
     weight: Vec<f64>,
+    /// Per internal face: 1 / (distance of the two cell centres along the
+    /// face normal).
+    inv_dist: Vec<f64>,
+    /// Per face: normal gradient of tau, owner -> neighbour (0 on boundaries).
+    pub sn_grad: Vec<f64>,
 }
 
 impl SolidsStress {
@@ -161,8 +176,19 @@ impl SolidsStress {
                 }
             })
             .collect();
+        let inv_dist = (0..mesh.n_internal_faces())
+            .map(|f| {
+                let nrm = sf[f] / sf[f].norm();
+                let d = (cc[neighbour[f] as usize] - cc[owner[f] as usize])
+                    .dot(&nrm)
+                    .abs();
+                if d > 0.0 { 1.0 / d } else { 0.0 }
+            })
+            .collect();
         SolidsStress {
             model,
+            inv_dist,
+            sn_grad: vec![0.0; mesh.n_faces()],
             bins: CellBins::new(),
             records: Vec::new(),
             solid: vec![0.0; n],
@@ -200,8 +226,44 @@ impl SolidsStress {
             *th = s / v;
             *ta = self.model.stress(*th);
         }
+        let (owner, neighbour) = (mesh.owner(), mesh.neighbour());
+        for (f, g) in self.sn_grad.iter_mut().enumerate() {
+            *g = match self.inv_dist.get(f) {
+                Some(inv) => (self.tau[neighbour[f] as usize] - self.tau[owner[f] as usize]) * inv,
+                None => 0.0,
+            };
+        }
         self.gradient(mesh);
         Ok(())
+    }
+
+    /// grad(tau) at `x` in cell `c`: the normal gradients of the cell's faces
+    /// (outward from c), each weighted by how near x is to that face,
+    /// `w_f = clamp(1 - delta_f / h_f, 0, 1)` with delta_f the distance of x
+    /// from the face plane and h_f twice that of the cell centre (on a hex:
+    /// linear interpolation between opposite faces). See the module doc.
+    pub fn gradient_at(&self, mesh: &Mesh, c: u32, x: &Vec3) -> Vec3 {
+        let (owner, cf, sf, cc) = (
+            mesh.owner(),
+            mesh.face_centres(),
+            mesh.face_areas(),
+            mesh.cell_centres(),
+        );
+        let mut g = Vec3::zeros();
+        for &f in mesh.cell_faces(c) {
+            let f = f as usize;
+            let out = if owner[f] == c { 1.0 } else { -1.0 };
+            let n = out * sf[f] / sf[f].norm();
+            let h = 2.0 * (cf[f] - cc[c as usize]).dot(&n);
+            if h <= 0.0 {
+                continue;
+            }
+            let delta = (cf[f] - x).dot(&n);
+            let w = (1.0 - delta / h).clamp(0.0, 1.0);
+            // Outward normal gradient from c: sn_grad is owner -> neighbour.
+            g += (w * out * self.sn_grad[f]) * n;
+        }
+        g
     }
 
     /// grad(tau) per cell from `self.tau` by Gauss' theorem (module doc).
@@ -243,9 +305,10 @@ impl SolidsStress {
                 if c == u32::MAX {
                     continue;
                 }
+                let grad = self.gradient_at(mesh, c, &cloud.elem_pos[e]);
                 let c = c as usize;
                 // theta > 0: the element itself is in the cell.
-                let fe = -(elem_volume[e] / self.theta[c]) * self.grad[c];
+                let fe = -(elem_volume[e] / self.theta[c]) * grad;
                 f += fe;
                 t += (cloud.elem_pos[e] - cloud.pos[i]).cross(&fe);
             }

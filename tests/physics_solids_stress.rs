@@ -1,0 +1,187 @@
+//! The Harris-Crighton solids stress (`physics::solids_stress`) gives a
+//! poured bed the excluded volume that the stochastic collisions lack: 5500
+//! spheres of 1 mm dropped from a loose lattice onto the floor of a 20 mm x
+//! 20 mm column of 4 mm cells (the mesh of `tests/cases/bed_box`) come to rest
+//! as a bed several cell layers deep, below close packing, carried by the
+//! stress. Without it they would collapse into one overlapping layer (the
+//! Nanbu pairing has no excluded volume; `tests/coupled_bed.rs`).
+//!
+//! The gas is at rest and 100 times as viscous as air (nu = 1.5e-3 m2/s), so
+//! that the drag damps the bed's elastic oscillation on the stress within
+//! about 0.05 s (particle relaxation time rho_p d^2 / (18 mu) = 0.03 s) and the
+//! run reaches rest in 0.4 s of simulated time; at rest the drag vanishes, so
+//! the gas viscosity does not enter the final state.
+
+use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
+use cylflow::coupling::{CouplingSettings, Deposit};
+use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
+use cylflow::mesh::Mesh;
+use cylflow::physics::ForceSettings;
+use cylflow::physics::solids_stress::{HarrisCrighton, SolidsStress, SolidsStressModel};
+use cylflow::pipeline::{Engine, EngineSetup, Outflow};
+use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
+use cylflow::turbulence::Dispersion;
+use cylflow::walls::WallSettings;
+
+const D: f64 = 0.001;
+const RHO_P: f64 = 1000.0;
+const RHO_G: f64 = 1.2;
+const G: f64 = 9.81;
+const CELL: f64 = 0.004;
+
+#[test]
+fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
+    let mesh = Mesh::box_mesh([5, 5, 20], [-0.01, -0.01, 0.0], [0.01, 0.01, 0.08]).unwrap();
+    let class = ParticleClass {
+        name: "bead".into(),
+        length: 0.0,
+        diameter: D,
+        density: RHO_P,
+        n_elements: 1,
+    };
+    let mut cloud = Cloud {
+        classes: vec![class.clone()],
+        ..Default::default()
+    };
+    // Loose simple cubic lattice, pitch 1.25 mm (solids fraction 0.27),
+    // 16 x 16 per layer, from 1 mm above the floor.
+    let n = 5500;
+    let pitch = 0.00125;
+    for i in 0..n {
+        let (ix, iy, iz) = (i % 16, (i / 16) % 16, i / 256);
+        let x = Vec3::new(
+            -0.01 + pitch * (ix as f64 + 0.5),
+            -0.01 + pitch * (iy as f64 + 0.5),
+            0.001 + pitch * iz as f64,
+        );
+        cloud.push(
+            i as u64,
+            0,
+            x,
+            Vec3::zeros(),
+            Quat::identity(),
+            Vec3::zeros(),
+        );
+    }
+    let nu = 1.5e-3;
+    let n_cells = mesh.n_cells();
+    let gas = GasSource::Cells(CellFields::uniform(
+        n_cells,
+        Vec3::zeros(),
+        RHO_G * Vec3::new(0.0, 0.0, -G),
+        0.0,
+        0.0,
+        nu,
+    ));
+    let model = HarrisCrighton {
+        p_s: 5.0,
+        beta: 3.0,
+        theta_cp: 0.62,
+        eps: 0.05,
+    };
+    let stress = SolidsStress::new(SolidsStressModel::HarrisCrighton(model), &mesh);
+    let mut engine = Engine::new(EngineSetup {
+        cloud,
+        mesh: Some(mesh),
+        gas,
+        gas_props: GasProperties { rho: RHO_G, nu },
+        gravity: Vec3::new(0.0, 0.0, -G),
+        seed: 1,
+        interpolation: Interpolation::Cell,
+        force_settings: ForceSettings::default(),
+        wall_settings: WallSettings::default(),
+        dispersion: Dispersion::from_name("none", "test".as_ref(), "model").unwrap(),
+        collisions: CollisionStage::new(
+            CollisionSettings {
+                collision_model: CollisionModel::None,
+                ..Default::default()
+            },
+            n_cells,
+        ),
+        deposit: Deposit::new(CouplingSettings::default()).unwrap(),
+        outflow: Outflow::Error,
+        spreading: false,
+        extra_wall_patches: Vec::new(),
+    })
+    .unwrap();
+    engine.solids_stress = Some(stress);
+    // The DEM sub-step of the coupled bed runs (5e-4 s / 4).
+    let dt = 1.25e-4;
+    let (steps, window) = (3200, 800);
+    let layers = 20;
+    let per_layer = 25;
+    let (mut floor_sum, mut speed_sum) = (0.0, 0.0);
+    for k in 0..steps {
+        engine.step(dt).unwrap();
+        if k >= steps - window {
+            let ss = engine.solids_stress.as_ref().unwrap();
+            // Stress the floor exerts: tau of each bottom cell times its floor face.
+            floor_sum += ss.tau[..per_layer].iter().sum::<f64>() * CELL * CELL;
+            speed_sum += engine.cloud.vel.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
+        }
+    }
+    let floor = floor_sum / window as f64;
+    let v_mean = speed_sum / window as f64;
+    let ss = engine.solids_stress.as_ref().unwrap();
+    let layer_theta: Vec<f64> = (0..layers)
+        .map(|k| {
+            ss.theta[k * per_layer..(k + 1) * per_layer]
+                .iter()
+                .sum::<f64>()
+                / per_layer as f64
+        })
+        .collect();
+    let max_theta = ss.theta.iter().cloned().fold(0.0, f64::max);
+    let weight = n as f64 * class.volume() * (RHO_P - RHO_G) * G;
+    eprintln!(
+        "settled bed after {:.2} s: theta per layer {:.3?}\n  max cell theta {max_theta:.4}, \
+         mean speed over the last {:.2} s {v_mean:.2e} m/s\n  floor stress force {floor:.4e} N, \
+         buoyant weight {weight:.4e} N, ratio {:.4}\n  stage times:\n{}",
+        steps as f64 * dt,
+        &layer_theta[..6],
+        window as f64 * dt,
+        floor / weight,
+        engine.times.report()
+    );
+    // Settled: the fall speed (0.4 m/s) is gone. What remains is the
+    // agitation of the counting: a bead crossing a cell face changes the
+    // cell's theta by 0.008, tau by about 3.5 Pa near theta = 0.61, a kick of
+    // about 1.4 m/s2 to the beds of both cells for a relaxation time of 0.03 s,
+    // i.e. about 0.04 m/s; the bound is 0.03 m/s (measured 0.015).
+    assert!(v_mean < 0.03, "bed not settled: mean speed {v_mean} m/s");
+    // Below close packing everywhere: beyond theta_cp the stress rises on its
+    // eps (1 - theta) floor, 20 times as steep as below. Allowed: theta_cp +
+    // 0.01, about one bead more per cell (0.008).
+    assert!(max_theta < model.theta_cp + 0.01, "max theta {max_theta}");
+    // Several layers, not one: the 2.9e-6 m3 of solids need at least 2.9 cell
+    // layers at theta <= 0.62; the bottom three hold more than 90 % of it,
+    // each above 0.45 (a bed, not a collapsed layer and a dilute cloud).
+    let solid = n as f64 * class.volume();
+    let layer_volume = per_layer as f64 * CELL.powi(3);
+    let held: f64 = layer_theta.iter().sum::<f64>() * layer_volume;
+    assert!(
+        (held / solid - 1.0).abs() < 1e-9,
+        "solid volume counted {held} of {solid}"
+    );
+    let bottom3 = layer_theta[..3].iter().sum::<f64>() * layer_volume;
+    assert!(
+        bottom3 > 0.9 * solid,
+        "bottom three layers hold {}",
+        bottom3 / solid
+    );
+    assert!(
+        layer_theta[..3]
+            .iter()
+            .all(|&t| t > 0.45 && t < model.theta_cp)
+    );
+    // The stress carries the bed: at rest the buoyant weight is carried by the
+    // floor, through the stress of the bottom cells (zero-gradient boundary)
+    // or through the wall impacts of beads touching it. The face-normal
+    // gradient is zero on the floor, so the beads nearest to it feel less
+    // lift and some rest on it: measured 84 % through the stress. Bound:
+    // at least 75 %, and not more than the weight (5 % for the agitation).
+    assert!(
+        floor > 0.75 * weight && floor < 1.05 * weight,
+        "floor stress {floor} N, weight {weight} N"
+    );
+}
