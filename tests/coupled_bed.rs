@@ -3,14 +3,23 @@
 //! against the bed laws of `shared/physics.md`:
 //!
 //! - packed bed below minimum fluidization: Ergun (1952),
-//!   `dp/L = 150 mu U (1-eps)^2 / (eps^3 (Phi d_v)^2) + 1.75 rho U^2 (1-eps) / (eps^3 Phi d_v)`;
+//!   `dp/L = 150 mu U (1-eps)^2 / (eps^3 (Phi d_v)^2) + 1.75 rho U^2 (1-eps) / (eps^3 Phi d_v)`.
 //!
 //! The fluidized plateau and the minimum fluidization velocity are not
-//! checked here: a free bed of spheres at 2 U_mf rests on the distributor
-//! (measured drop 0.18 of the buoyant weight) because cylflowFoam's cell
-//! velocity in and next to dense cells is far below flux / alpha (the cell
-//! velocities of the fixed beds below show it at the bed edges), so the drag
-//! there is too small to lift the bed; see issue #4.
+//! checked here: a free bed of 5500 spheres (d = 1 mm, 1000 kg/m3, Wen-Yu
+//! U_mf = 0.262 m/s) poured onto the distributor with the solids stress on
+//! (Harris-Crighton, P_s 5 Pa, beta 3, theta_cp 0.62, eps 0.05) does not
+//! fluidize at 2 U_mf in cylflowFoam. Measured (0.6 s, drop averaged
+//! over 0.2-0.6 s, buoyant weight / area 70.5 Pa): 0.18 of the weight with the
+//! inlet alpha zeroGradient (the inlet flux is then alpha U, 0.195 m/s; fixed
+//! by `0/alpha`), 0.60 with `0/alpha`; the bed rests on the distributor
+//! because the solver's cell velocity in the dense cells is far below flux /
+//! alpha (bottom layer alpha U_z = 0.19 m/s against 0.52), so the drag there
+//! is too small. A cell velocity reconstructed from the fluxes,
+//! `U = reconstruct(phi) / alpha`, makes alpha U_z = 0.523 in every layer, but
+//! the drop stays at 0.69: the inlet face (alpha 1, fixedFluxPressure) then
+//! gives the bottom cell a Gauss pressure gradient of about half the bed's,
+//! and the bottom layer still rests on the distributor (issue #4).
 //!
 //! # How the particles are represented
 //!
