@@ -1,7 +1,7 @@
 //! Harris & Crighton (1994) particle normal stress, in the form used by the
 //! MP-PIC method with stochastic (or no) collisions (D. M. Snider, "An
 //! incompressible three-dimensional multiphase particle-in-cell model for
-//! dense particle flows", J. Comput. Phys. 170 (2001) 523-549, eq. 13; S. E.
+//! dense particle flows", J. Comput. Phys. 170 (2001) 523-549; S. E.
 //! Harris & D. G. Crighton, J. Fluid Mech. 266 (1994) 243-276; Auzerais,
 //! Jackson & Russel, J. Fluid Mech. 195 (1988) 437 for the form):
 //!

@@ -6,7 +6,7 @@
 //! settled on a distributor collapse into one overlapping layer. A solids
 //! stress tau(theta) that diverges at close packing gives the bed the
 //! resistance to compression it lacks. Each particle element gets the
-//! acceleration of the continuum solids momentum equation (Snider 2001, eq. 4),
+//! acceleration of the continuum solids momentum equation (Snider 2001),
 //!
 //! `a = -grad(tau) / (rho_p theta)`, i.e. the force `F_e = -V_e grad(tau) / theta`
 //!
@@ -58,6 +58,7 @@ use crate::coupling::volume::count_solid_volume;
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::state::{Cloud, Vec3};
+use rayon::prelude::*;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -298,23 +299,41 @@ impl SolidsStress {
             )));
         }
         self.update_fields(mesh, &cloud.elem_cell, elem_volume)?;
-        for i in 0..cloud.len() {
-            let (mut f, mut t) = (Vec3::zeros(), Vec3::zeros());
-            for e in cloud.elements(i) {
-                let c = cloud.elem_cell[e];
-                if c == u32::MAX {
-                    continue;
+        let Cloud {
+            classes,
+            class,
+            pos,
+            elem_start,
+            elem_cell,
+            elem_pos,
+            force,
+            torque,
+            ..
+        } = cloud;
+        let this = &*self;
+        // Per particle, independent: the same result for any thread count.
+        force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (fi, ti))| {
+                let start = elem_start[i] as usize;
+                let n_el = classes[class[i] as usize].n_elements;
+                let (mut f, mut t) = (Vec3::zeros(), Vec3::zeros());
+                for e in start..start + n_el {
+                    let c = elem_cell[e];
+                    if c == u32::MAX {
+                        continue;
+                    }
+                    let grad = this.gradient_at(mesh, c, &elem_pos[e]);
+                    // theta > 0: the element itself is in the cell.
+                    let fe = -(elem_volume[e] / this.theta[c as usize]) * grad;
+                    f += fe;
+                    t += (elem_pos[e] - pos[i]).cross(&fe);
                 }
-                let grad = self.gradient_at(mesh, c, &cloud.elem_pos[e]);
-                let c = c as usize;
-                // theta > 0: the element itself is in the cell.
-                let fe = -(elem_volume[e] / self.theta[c]) * grad;
-                f += fe;
-                t += (cloud.elem_pos[e] - cloud.pos[i]).cross(&fe);
-            }
-            cloud.force[i] += f;
-            cloud.torque[i] += t;
-        }
+                *fi += f;
+                *ti += t;
+            });
         Ok(())
     }
 }
