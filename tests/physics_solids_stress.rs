@@ -3,8 +3,8 @@
 //! spheres of 1 mm dropped from a loose lattice onto the floor of a 20 mm x
 //! 20 mm column of 4 mm cells (the mesh of `tests/cases/bed_box`) come to rest
 //! as a bed several cell layers deep, below close packing, carried by the
-//! stress. Without it they would collapse into one overlapping layer (the
-//! Nanbu pairing has no excluded volume; `tests/coupled_bed.rs`).
+//! stress. Without it they collapse into one overlapping layer (checked here
+//! too; the Nanbu pairing, off here, has no excluded volume either).
 //!
 //! The gas is at rest and 100 times as viscous as air (nu = 1.5e-3 m2/s), so
 //! that the drag damps the bed's elastic oscillation on the stress within
@@ -29,8 +29,21 @@ const RHO_G: f64 = 1.2;
 const G: f64 = 9.81;
 const CELL: f64 = 0.004;
 
-#[test]
-fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
+/// The stress of the test: Harris-Crighton with P_s = 5 Pa (the weight of the
+/// 12 mm bed, 70 Pa, is carried near theta = 0.6), beta = 3 (MFIX's default),
+/// theta_cp = 0.62 (between random loose, 0.60, and random close packing,
+/// 0.64, of spheres) and eps = 0.05 (see `harris_crighton`'s caution).
+const MODEL: HarrisCrighton = HarrisCrighton {
+    p_s: 5.0,
+    beta: 3.0,
+    theta_cp: 0.62,
+    eps: 0.05,
+};
+const N: usize = 5500;
+
+/// 5500 beads on a loose lattice in the column, at rest, with or without
+/// the solids stress.
+fn poured(with_stress: bool) -> (Engine, ParticleClass) {
     let mesh = Mesh::box_mesh([5, 5, 20], [-0.01, -0.01, 0.0], [0.01, 0.01, 0.08]).unwrap();
     let class = ParticleClass {
         name: "bead".into(),
@@ -45,7 +58,7 @@ fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
     };
     // Loose simple cubic lattice, pitch 1.25 mm (solids fraction 0.27),
     // 16 x 16 per layer, from 1 mm above the floor.
-    let n = 5500;
+    let n = N;
     let pitch = 0.00125;
     for i in 0..n {
         let (ix, iy, iz) = (i % 16, (i / 16) % 16, i / 256);
@@ -73,12 +86,7 @@ fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
         0.0,
         nu,
     ));
-    let model = HarrisCrighton {
-        p_s: 5.0,
-        beta: 3.0,
-        theta_cp: 0.62,
-        eps: 0.05,
-    };
+    let model = MODEL;
     let stress = SolidsStress::new(SolidsStressModel::HarrisCrighton(model), &mesh);
     let mut engine = Engine::new(EngineSetup {
         cloud,
@@ -104,7 +112,46 @@ fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
         extra_wall_patches: Vec::new(),
     })
     .unwrap();
-    engine.solids_stress = Some(stress);
+    if with_stress {
+        engine.solids_stress = Some(stress);
+    }
+    (engine, class)
+}
+/// Solids fraction per cell counted from the element cells.
+fn cell_theta(engine: &Engine, class: &ParticleClass) -> Vec<f64> {
+    let mut theta = vec![0.0; 500];
+    for &c in &engine.cloud.elem_cell {
+        theta[c as usize] += class.volume() / CELL.powi(3);
+    }
+    theta
+}
+
+/// Without the stress the stochastic-collision-free beads pass through each
+/// other and collapse onto the floor: after 0.2 s the bottom cell layer
+/// holds the whole bed (measured: all of it, mean theta 1.80, nearly three
+/// times close packing; bound theta > 1). This is the failure the stress
+/// removes.
+#[test]
+fn poured_bed_without_the_stress_collapses_into_one_layer() {
+    let (mut engine, class) = poured(false);
+    for _ in 0..1600 {
+        engine.step(1.25e-4).unwrap();
+    }
+    let theta = cell_theta(&engine, &class);
+    let bottom = theta[..25].iter().sum::<f64>() / 25.0;
+    let total = theta.iter().sum::<f64>() / 25.0;
+    eprintln!(
+        "no stress: bottom layer theta {bottom:.3}, share {:.3}",
+        bottom / total
+    );
+    assert!(bottom > 1.0, "bottom layer theta {bottom}");
+}
+
+#[test]
+fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
+    let (mut engine, class) = poured(true);
+    let model = MODEL;
+    let n = N;
     // The DEM sub-step of the coupled bed runs (5e-4 s / 4).
     let dt = 1.25e-4;
     let (steps, window) = (3200, 800);

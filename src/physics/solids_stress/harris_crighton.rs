@@ -2,14 +2,13 @@
 //! MP-PIC method with stochastic (or no) collisions (D. M. Snider, "An
 //! incompressible three-dimensional multiphase particle-in-cell model for
 //! dense particle flows", J. Comput. Phys. 170 (2001) 523-549; S. E.
-//! Harris & D. G. Crighton, J. Fluid Mech. 266 (1994) 243-276; Auzerais,
-//! Jackson & Russel, J. Fluid Mech. 195 (1988) 437 for the form):
+//! Harris & D. G. Crighton, J. Fluid Mech. 266 (1994) 243-276):
 //!
 //! `tau(theta) = P_s theta^beta / max(theta_cp - theta, eps (1 - theta))`
 //!
 //! with theta the solids volume fraction, theta_cp the close-packing fraction
-//! where the stress diverges, P_s (Pa) its scale, beta (2..5 in Snider 2001)
-//! the exponent, and eps a small number that keeps the denominator positive
+//! where the stress diverges, P_s (Pa) its scale, beta the exponent (MFIX
+//! accepts 1..5), and eps a small number that keeps the denominator positive
 //! at and beyond close packing. The defaults are those of MFIX's MP-PIC
 //! implementation of Snider's model (keywords `PSFAC_FRIC_PIC = 100` Pa,
 //! `FRIC_EXP_PIC = 3`, `FRIC_NON_SING_FAC = 1e-7`, MFIX 2016+ keyword
