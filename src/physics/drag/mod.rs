@@ -197,3 +197,58 @@ fn split_isotropic(
 pub(crate) fn sphere_area(d_v: f64) -> f64 {
     0.25 * PI * d_v * d_v
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn class(length: f64, diameter: f64) -> ParticleClass {
+        ParticleClass {
+            name: "c".into(),
+            length,
+            diameter,
+            density: 2500.0,
+            n_elements: if length == 0.0 { 1 } else { 3 },
+        }
+    }
+
+    /// A sphere class: d_v = d, Phi = 1, the Stokes resistances of the sphere
+    /// (3 pi d, pi d^3) and isotropic drag from every model (exact up to
+    /// rounding).
+    #[test]
+    fn sphere_constants_and_isotropic_drag() {
+        let d = 1e-3;
+        let cc = ClassConstants::new(&class(0.0, d));
+        assert!((cc.d_v / d - 1.0).abs() < 1e-15);
+        assert_eq!(cc.sphericity, 1.0);
+        assert!((cc.stokes.perp / (3.0 * PI * d) - 1.0).abs() < 1e-15);
+        assert!((cc.stokes.rot_transverse / (PI * d.powi(3)) - 1.0).abs() < 1e-15);
+        assert_eq!(cc.chain_second_moment, 0.0);
+        let gas = GasState {
+            alpha: 0.6,
+            rho: 1.2,
+            mu: 1.8e-5,
+        };
+        for model in [
+            DragModelName::Gidaspow,
+            DragModelName::DiFelice,
+            DragModelName::HoelzerSommerfeld,
+            DragModelName::Stokes,
+        ] {
+            let r = resistance(model, &cc, &gas, 0.8);
+            assert!((r.par / r.perp - 1.0).abs() < 1e-14, "{model:?}: {r:?}");
+        }
+    }
+
+    /// Sphericity of a cylinder: pi d_v^2 over pi d L + pi d^2 / 2 (0.7787 for
+    /// L = 3d, 0.8736 for L = d; Wadell's definition).
+    #[test]
+    fn cylinder_sphericity() {
+        let d = 1e-3;
+        let phi3 = ClassConstants::new(&class(3.0 * d, d)).sphericity;
+        let phi1 = ClassConstants::new(&class(d, d)).sphericity;
+        let expect = |p: f64| (1.5 * p).powf(2.0 / 3.0) / (p + 0.5);
+        assert!((phi3 - expect(3.0)).abs() < 1e-14 && (phi3 - 0.7787).abs() < 1e-4);
+        assert!((phi1 - expect(1.0)).abs() < 1e-14 && (phi1 - 0.8736).abs() < 1e-4);
+    }
+}
