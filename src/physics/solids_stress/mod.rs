@@ -145,7 +145,9 @@ pub struct SolidsStress {
     pub model: SolidsStressModel,
     bins: CellBins,
     records: Vec<ElementRecord>,
-    /// Per cell: solid volume (m3), solids fraction, stress (Pa), grad tau (Pa/m).
+    /// Per cell: solid volume (m3), solids fraction, stress (Pa), and the
+    /// cell Gauss gradient of tau (Pa/m; filled only by [`Self::gradient`],
+    /// for output and diagnostics).
     solid: Vec<f64>,
     pub theta: Vec<f64>,
     pub tau: Vec<f64>,
@@ -200,7 +202,8 @@ impl SolidsStress {
         }
     }
 
-    /// Per-cell theta, tau and grad(tau) from the element cells and volumes.
+    /// Per-cell theta, tau and the face-normal gradients of tau from the
+    /// element cells and volumes.
     pub fn update_fields(
         &mut self,
         mesh: &Mesh,
@@ -234,7 +237,6 @@ impl SolidsStress {
                 None => 0.0,
             };
         }
-        self.gradient(mesh);
         Ok(())
     }
 
@@ -379,8 +381,9 @@ mod tests {
 
     /// theta from the counted element volumes, tau from the model, and the
     /// element force -V_e grad(tau) / theta added to the particle force
-    /// (two spheres in the bottom cell of two stacked cells, one in the top):
-    /// each force is the formula written out, and their sum is the net stress
+    /// (two spheres in the bottom cell of two stacked cells, one in the top,
+    /// all at the cell centres, where the face gradients interpolate to half
+    /// of each face's: the Gauss value): each force is the formula written out, and their sum is the net stress
     /// the zero-gradient boundaries exert, `-sum_c V_c grad_c` = minus the
     /// boundary integral of tau = `(tau_0 - tau_1) A` upwards (the side
     /// faces cancel): the floor pushes the fuller bottom cell up, as a
