@@ -379,6 +379,43 @@ mod tests {
         }
     }
 
+    /// The face-gradient interpolation: for a linear tau every internal face
+    /// has the normal gradient b and the weights of opposite faces sum to 1,
+    /// so the gradient at any point of an interior cell is exactly b; in the
+    /// bottom cell it rises linearly from 0 at the floor (zero-gradient face)
+    /// to b at its top face.
+    #[test]
+    fn face_gradient_at_points() {
+        let mesh = Mesh::box_mesh([3, 3, 6], [0.0; 3], [0.012, 0.012, 0.024]).unwrap();
+        let mut ss = SolidsStress::new(model(), &mesh);
+        let b = 250.0;
+        for (t, x) in ss.tau.iter_mut().zip(mesh.cell_centres()) {
+            *t = 7.0 + b * x.z;
+        }
+        let (owner, neighbour) = (mesh.owner(), mesh.neighbour());
+        for f in 0..mesh.n_internal_faces() {
+            ss.sn_grad[f] =
+                (ss.tau[neighbour[f] as usize] - ss.tau[owner[f] as usize]) * ss.inv_dist[f];
+        }
+        // Interior cell (1, 1, 2): z in [0.008, 0.012].
+        let c = 1 + 3 * (1 + 3 * 2);
+        for x in [
+            Vec3::new(0.0041, 0.0077, 0.0081),
+            Vec3::new(0.006, 0.006, 0.01),
+            Vec3::new(0.0079, 0.0043, 0.0119),
+        ] {
+            let g = ss.gradient_at(&mesh, c, &x);
+            assert!((g - Vec3::new(0.0, 0.0, b)).norm() < 1e-9 * b, "{g:?}");
+        }
+        // Bottom cell (1, 1, 0): z in [0, 0.004], weight of the top face z / h.
+        let c = 1 + 3;
+        for z in [0.0005, 0.002, 0.0035] {
+            let g = ss.gradient_at(&mesh, c, &Vec3::new(0.006, 0.006, z));
+            assert!((g.z - b * z / 0.004).abs() < 1e-9 * b, "z {z}: {g:?}");
+            assert!(g.x.abs() < 1e-9 * b && g.y.abs() < 1e-9 * b);
+        }
+    }
+
     /// theta from the counted element volumes, tau from the model, and the
     /// element force -V_e grad(tau) / theta added to the particle force
     /// (two spheres in the bottom cell of two stacked cells, one in the top,
