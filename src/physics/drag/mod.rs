@@ -76,6 +76,9 @@ pub struct ClassConstants {
     pub inertia_axial: f64,
     /// Volume-equivalent diameter d_v.
     pub d_v: f64,
+    /// Sphericity Phi = pi d_v^2 / surface (1 for a sphere): the Ergun
+    /// branch of Gidaspow works on Phi d_v ([`gidaspow`]).
+    pub sphericity: f64,
     /// Hoelzer-Sommerfeld coefficients, see [`hoelzer_sommerfeld::Coefficients`].
     pub hs: hoelzer_sommerfeld::Coefficients,
     /// Stokes resistances divided by mu, see [`stokes::Resistances`].
@@ -90,9 +93,13 @@ pub struct ClassConstants {
 
 impl ClassConstants {
     pub fn new(c: &ParticleClass) -> Self {
+        if c.is_sphere() {
+            return Self::sphere(c);
+        }
         let n = c.n_elements;
         let n_f = n.max(1) as f64;
         let l = c.length;
+        let d_v = c.equivalent_diameter();
         ClassConstants {
             n_elements: n,
             length: l,
@@ -103,13 +110,43 @@ impl ClassConstants {
             mass: c.mass(),
             inertia_transverse: c.inertia_transverse(),
             inertia_axial: c.inertia_axial(),
-            d_v: c.equivalent_diameter(),
+            d_v,
+            sphericity: PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter),
             hs: hoelzer_sommerfeld::Coefficients::for_cylinder(l, c.diameter),
             stokes: stokes::Resistances::for_cylinder(l, c.diameter),
             // Midpoints of N equal segments: (1/N) sum s_j^2 = L^2 (1 - 1/N^2) / 12.
             chain_second_moment: l * l * (1.0 - 1.0 / (n_f * n_f)) / 12.0,
             inv_n: 1.0 / n_f,
             inv_stokes_perp: 1.0 / stokes::Resistances::for_cylinder(l, c.diameter).perp,
+        }
+    }
+
+    /// A sphere class (`length == 0`, one element, see
+    /// [`ParticleClass::is_sphere`]): d_v = d, Phi = 1, isotropic
+    /// Hoelzer-Sommerfeld coefficients (all sphericities 1, so par = perp and
+    /// the isotropic models are not split), Stokes resistances of the sphere
+    /// (3 pi d, rotation pi d^3, [`stokes::Resistances::for_sphere`]) and no
+    /// chain moment (one element at the centre).
+    fn sphere(c: &ParticleClass) -> Self {
+        let d = c.diameter;
+        let st = stokes::Resistances::for_sphere(d);
+        ClassConstants {
+            n_elements: c.n_elements,
+            length: 0.0,
+            diameter: d,
+            aspect: 0.0,
+            volume: c.volume(),
+            element_volume: c.volume() / c.n_elements.max(1) as f64,
+            mass: c.mass(),
+            inertia_transverse: c.inertia_transverse(),
+            inertia_axial: c.inertia_axial(),
+            d_v: d,
+            sphericity: 1.0,
+            hs: hoelzer_sommerfeld::Coefficients::sphere(),
+            stokes: st,
+            chain_second_moment: 0.0,
+            inv_n: 1.0 / c.n_elements.max(1) as f64,
+            inv_stokes_perp: 1.0 / st.perp,
         }
     }
 }
@@ -119,7 +156,7 @@ impl ClassConstants {
 pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: f64) -> Resistance {
     match model {
         DragModelName::Gidaspow => {
-            let (beta, dlog) = gidaspow::beta(cc.d_v, cc.volume, gas, w);
+            let (beta, dlog) = gidaspow::beta(cc.d_v, cc.sphericity, cc.volume, gas, w);
             split_isotropic(cc, gas, w, beta, dlog)
         }
         DragModelName::DiFelice => {
@@ -159,4 +196,59 @@ fn split_isotropic(
 #[inline]
 pub(crate) fn sphere_area(d_v: f64) -> f64 {
     0.25 * PI * d_v * d_v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn class(length: f64, diameter: f64) -> ParticleClass {
+        ParticleClass {
+            name: "c".into(),
+            length,
+            diameter,
+            density: 2500.0,
+            n_elements: if length == 0.0 { 1 } else { 3 },
+        }
+    }
+
+    /// A sphere class: d_v = d, Phi = 1, the Stokes resistances of the sphere
+    /// (3 pi d, pi d^3) and isotropic drag from every model (exact up to
+    /// rounding).
+    #[test]
+    fn sphere_constants_and_isotropic_drag() {
+        let d = 1e-3;
+        let cc = ClassConstants::new(&class(0.0, d));
+        assert!((cc.d_v / d - 1.0).abs() < 1e-15);
+        assert_eq!(cc.sphericity, 1.0);
+        assert!((cc.stokes.perp / (3.0 * PI * d) - 1.0).abs() < 1e-15);
+        assert!((cc.stokes.rot_transverse / (PI * d.powi(3)) - 1.0).abs() < 1e-15);
+        assert_eq!(cc.chain_second_moment, 0.0);
+        let gas = GasState {
+            alpha: 0.6,
+            rho: 1.2,
+            mu: 1.8e-5,
+        };
+        for model in [
+            DragModelName::Gidaspow,
+            DragModelName::DiFelice,
+            DragModelName::HoelzerSommerfeld,
+            DragModelName::Stokes,
+        ] {
+            let r = resistance(model, &cc, &gas, 0.8);
+            assert!((r.par / r.perp - 1.0).abs() < 1e-14, "{model:?}: {r:?}");
+        }
+    }
+
+    /// Sphericity of a cylinder: pi d_v^2 over pi d L + pi d^2 / 2 (0.7787 for
+    /// L = 3d, 0.8736 for L = d; Wadell's definition).
+    #[test]
+    fn cylinder_sphericity() {
+        let d = 1e-3;
+        let phi3 = ClassConstants::new(&class(3.0 * d, d)).sphericity;
+        let phi1 = ClassConstants::new(&class(d, d)).sphericity;
+        let expect = |p: f64| (1.5 * p).powf(2.0 / 3.0) / (p + 0.5);
+        assert!((phi3 - expect(3.0)).abs() < 1e-14 && (phi3 - 0.7787).abs() < 1e-4);
+        assert!((phi1 - expect(1.0)).abs() < 1e-14 && (phi1 - 0.8736).abs() < 1e-4);
+    }
 }
