@@ -1317,21 +1317,6 @@ Foam::couplingHook::couplingHook(const fvMesh& mesh)
         mesh,
         dimensionedScalar(inv(dimTime), Zero)
     ),
-    gradp_
-    (
-        IOobject
-        (
-            "gradpGas",
-            mesh.time().timeName(),
-            mesh,
-            active() ? IOobject::READ_IF_PRESENT : IOobject::NO_READ,
-            active() ? IOobject::AUTO_WRITE : IOobject::NO_WRITE
-        ),
-        mesh,
-        dimensionedVector(dimVelocity/dimTime, Zero),
-        zeroGradientFvPatchVectorField::typeName
-    ),
-    gradpSet_(active() && isFile(mesh.time().timePath()/"gradpGas")),
     procCells_(),
     procToGlobal_(),
     nGlobal_(0),
@@ -1409,17 +1394,6 @@ Foam::couplingHook::~couplingHook()
 
 
 // * * * * * * * * * * * * * * * Member Functions  * * * * * * * * * * * * * //
-
-void Foam::couplingHook::storePressureGradient
-(
-    const volVectorField::Internal& gradp
-)
-{
-    gradp_.primitiveFieldRef() = gradp;
-    gradp_.correctBoundaryConditions();
-    gradpSet_ = true;
-}
-
 
 Foam::tmp<Foam::volVectorField::Internal> Foam::couplingHook::KdUs() const
 {
@@ -1534,15 +1508,7 @@ bool Foam::couplingHook::exchange
 
     gatherGlobal(U.primitiveField(), at(0));
     gatherGlobal(p.primitiveField(), at(3));
-    // The momentum-consistent gradient of the last corrector; before the
-    // first step of a fresh start there is none, and the Gauss gradient of
-    // the initial p is what there is.
-    if (!gradpSet_)
-    {
-        gradp_.primitiveFieldRef() = fvc::grad(p)().primitiveField();
-        gradpSet_ = true;
-    }
-    gatherGlobal(gradp_.primitiveField(), at(4));
+    gatherGlobal(fvc::grad(p)().primitiveField(), at(4));
     if (turbulent)
     {
         gatherGlobal(turbulence.k()().primitiveField(), at(7));

@@ -166,16 +166,6 @@ private:
             volScalarField::Internal epsSu_;
             volScalarField::Internal epsSp_;
 
-        // Exported
-
-            //- Kinematic pressure gradient of the cell momentum balance,
-            //  (HbyA - U)/(alpha rAU) of the last PISO corrector (see
-            //  storePressureGradient); written, and read back on a restart
-            volVectorField gradp_;
-
-            //- Has gradp_ a value (read on a restart or stored by pEqn)?
-            bool gradpSet_;
-
         // Global cell order
 
             //- Offsets of the ranks' cells in processor order
@@ -364,16 +354,6 @@ public:
 
         //- Explicit part Ksl/rhoGas*Us of the interphase force
         tmp<volVectorField::Internal> KdUs() const;
-
-        //- Store the pressure gradient that the next export sends: the
-        //  one the cell's discrete momentum balance holds with,
-        //  U = HbyA - alpha rAU gradp, given the flux-reconstructed U.
-        //  Where the drag jumps (a bed on the distributor, a bed's surface)
-        //  the cell-centred Gauss gradient averages the bed's steep gradient
-        //  with the weak one beside it (and a fixed-velocity inlet gives
-        //  snGrad p = 0 on its face), so the particles in those cells
-        //  would feel half the pressure force that holds them up.
-        void storePressureGradient(const volVectorField::Internal& gradp);
 
         //- Does the current time step start a coupling step?
         bool couplingStep() const;

@@ -26,13 +26,29 @@ adjustPhi(phiHbyA, U, p);
 constrainPressure(p, U, phiHbyA, rAUalpha);
 
 // Non-orthogonal pressure corrector loop
+// Face coefficient of the pressure Laplacian. Coupled: the harmonic mean
+// of alpha^2 rAU over the two cells (series resistances, Patankar 1980,
+// Numerical Heat Transfer and Fluid Flow, sec. 4.2-4), because at a bed's
+// edge the linear mean is dominated by the free gas cell, whose mobility is
+// orders above the bed's, and the half-cell of bed next to the face lost
+// most of its pressure drop (measured: 4.8 Pa instead of 10.8 Pa above a
+// distributor plate). Where alpha and rAU vary smoothly both means agree.
+// Without particles: pisoFoam's coefficient (bitwise identity).
+tmp<surfaceScalarField> tDp
+(
+    coupling.active()
+  ? 1.0/fvc::interpolate(1.0/(alpha*rAUalpha))
+  : alphaf*fvc::interpolate(rAUalpha)
+);
+const surfaceScalarField& Dp = tDp();
+
 while (piso.correctNonOrthogonal())
 {
     // Pressure corrector
 
     fvScalarMatrix pEqn
     (
-        fvm::laplacian(alphaf*fvc::interpolate(rAUalpha), p)
+        fvm::laplacian(Dp, p)
      ==
         fvc::ddt(alpha) + fvc::div(alphaf*phiHbyA)
     );
@@ -64,10 +80,6 @@ if (coupling.active())
     // the face-momentum idea of OpenFOAM's Euler-Euler solvers
     // (twoPhaseEulerFoam, faceMomentum) taken to the volume flux.
     U = fvc::reconstruct(phi)/alpha;
-
-    // The pressure gradient this U balances in the cell's momentum equation
-    // (U = HbyA - alpha rAU grad p), for the particles' pressure force
-    coupling.storePressureGradient((HbyA() - U())/rAUalpha());
 }
 else
 {
