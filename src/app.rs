@@ -269,6 +269,7 @@ pub fn build_engine(
         outflow,
         spreading,
         extra_wall_patches: props.wall_patches.clone(),
+        plates: props.plates.values().map(|p| p.plane()).collect(),
     })?;
     if let Some(model) = props.solids_stress.model(&file)? {
         let Some(mesh) = engine.mesh.as_ref() else {
@@ -278,9 +279,10 @@ pub fn build_engine(
                 "the solids stress needs the case mesh (constant/polyMesh)",
             ));
         };
-        engine.solids_stress = Some(crate::physics::solids_stress::SolidsStress::new(
-            model, mesh,
-        ));
+        let mut stress = crate::physics::solids_stress::SolidsStress::new(model, mesh);
+        let plates: Vec<_> = props.plates.values().map(|p| p.plane()).collect();
+        stress.block_plate_faces(mesh, &plates);
+        engine.solids_stress = Some(stress);
     }
     if let Some(s) = state {
         engine.time = s.time;

@@ -57,9 +57,32 @@ pub struct CloudProperties {
     /// (`wallPatches (inlet);`: a distributor plate under a bed).
     #[serde(default)]
     pub wall_patches: Vec<String>,
+    /// Particle-only walls that the gas passes through, by name: a porous
+    /// distributor plate above the inlet, a screen (`plates { distributor {
+    /// point (0 0 0.008); normal (0 0 1); } }`, the normal pointing to the
+    /// particles' side).
+    #[serde(default)]
+    pub plates: BTreeMap<String, PlateDict>,
     /// Frozen-gas runs only: time control (coupled runs follow controlDict).
     #[serde(default)]
     pub run: Option<RunDict>,
+}
+
+/// One particle-only plane: a point on it and its normal towards the
+/// particles (any length; normalised).
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlateDict {
+    pub point: [f64; 3],
+    pub normal: [f64; 3],
+}
+
+impl PlateDict {
+    /// The point and the unit normal (towards the particles).
+    pub fn plane(&self) -> (Vec3, Vec3) {
+        let n = Vec3::from(self.normal);
+        (Vec3::from(self.point), n / n.norm())
+    }
 }
 
 fn default_outflow() -> String {
@@ -286,6 +309,21 @@ impl CloudProperties {
         }
         if self.classes.is_empty() {
             return bad("classes".into(), "expected at least one particle class");
+        }
+        for (name, p) in &self.plates {
+            if !p.point.iter().all(|x| x.is_finite()) {
+                return bad(
+                    format!("plates.{name}.point"),
+                    "expected a finite point (m)",
+                );
+            }
+            let n = Vec3::from(p.normal).norm();
+            if !(n.is_finite() && n > 0.0) {
+                return bad(
+                    format!("plates.{name}.normal"),
+                    "expected a non-zero finite normal pointing to the particles' side",
+                );
+            }
         }
         for (name, c) in &self.classes {
             match c.shape.as_str() {

@@ -166,6 +166,36 @@ pub struct Engine {
     cell_volumes: Vec<f64>,
 }
 
+/// A particle-only plane as a wall polygon: the square in the plane, centred
+/// on the point nearest the mesh centre, whose side is twice the mesh's
+/// diagonal, so that it spans any cross-section of the mesh. Its outward
+/// normal points away from the particles.
+fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::walls::WallPolygon {
+    let (lo, hi) = m.points().iter().fold(
+        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
+        |(lo, hi), q| (lo.inf(q), hi.sup(q)),
+    );
+    let mid = 0.5 * (lo + hi);
+    let centre = mid - n * n.dot(&(mid - p));
+    let half = (hi - lo).norm();
+    // Any direction not along n gives the first tangent.
+    let e = if n.x.abs() < 0.9 {
+        Vec3::x()
+    } else {
+        Vec3::y()
+    };
+    let t1 = n.cross(&e).normalize();
+    let t2 = n.cross(&t1);
+    crate::walls::WallPolygon {
+        vertices: [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+            .iter()
+            .map(|&(a, b)| centre + half * (a * t1 + b * t2))
+            .collect(),
+        centre,
+        normal_out: -n,
+    }
+}
+
 /// The per-stage settings an [`Engine`] is built from.
 pub struct EngineSetup {
     pub cloud: Cloud,
@@ -185,6 +215,9 @@ pub struct EngineSetup {
     /// Non-wall patches the particles bounce off as if they were walls (an
     /// inlet that is a gas distributor plate, for example).
     pub extra_wall_patches: Vec<String>,
+    /// Particle-only planes (point, unit normal towards the particles) that
+    /// the gas passes: `plates` of the cloud dictionary.
+    pub plates: Vec<(Vec3, Vec3)>,
 }
 
 impl Engine {
@@ -228,6 +261,7 @@ impl Engine {
                         });
                     }
                 }
+                polys.extend(s.plates.iter().map(|&(p, n)| plate_polygon(m, p, n)));
                 WallSet::from_faces(polys)?
             }
             None => WallSet::default(),

@@ -5,21 +5,34 @@
 //! - packed bed below minimum fluidization: Ergun (1952),
 //!   `dp/L = 150 mu U (1-eps)^2 / (eps^3 (Phi d_v)^2) + 1.75 rho U^2 (1-eps) / (eps^3 Phi d_v)`.
 //!
-//! The fluidized plateau and the minimum fluidization velocity are not
-//! checked here: a free bed of 5500 spheres (d = 1 mm, 1000 kg/m3, Wen-Yu
-//! U_mf = 0.262 m/s) poured onto the distributor with the solids stress on
-//! (Harris-Crighton, P_s 5 Pa, beta 3, theta_cp 0.62, eps 0.05) does not
-//! fluidize at 2 U_mf in cylflowFoam. Measured (0.6 s, drop averaged
-//! over 0.2-0.6 s, buoyant weight / area 70.5 Pa): 0.18 of the weight with the
-//! inlet alpha zeroGradient (the inlet flux is then alpha U, 0.195 m/s; fixed
-//! by `0/alpha`), 0.60 with `0/alpha`; the bed rests on the distributor
-//! because the solver's cell velocity in the dense cells is far below flux /
-//! alpha (bottom layer alpha U_z = 0.19 m/s against 0.52), so the drag there
-//! is too small. A cell velocity reconstructed from the fluxes,
-//! `U = reconstruct(phi) / alpha`, makes alpha U_z = 0.523 in every layer, but
-//! the drop stays at 0.69: the inlet face (alpha 1, fixedFluxPressure) then
-//! gives the bottom cell a Gauss pressure gradient of about half the bed's,
-//! and the bottom layer still rests on the distributor (issue #4).
+//! - fluidized plateau: at twice the minimum fluidization velocity the
+//!   time-averaged pressure drop equals the buoyant bed weight over the
+//!   cross-section, `dp = N V_p (rho_p - rho_g) g / A`;
+//! - minimum fluidization velocity from a velocity ramp against Wen & Yu
+//!   (1966): `Re_mf = sqrt(33.7^2 + 0.0408 Ar) - 33.7`.
+//!
+//! # The free beds
+//!
+//! 12000 spheres (d = 1 mm, 1000 kg/m3: Geldart B, Wen-Yu U_mf = 0.262 m/s,
+//! terminal velocity about 4 m/s) rest on a particle-only distributor plate
+//! (`plates`, at z = 8 mm: two gas-only cell layers under the bed, so the
+//! written inlet pressure is the plenum pressure and the bed does not touch
+//! the inlet face, whose `fixedFluxPressure` sets snGrad p = 0 and would
+//! halve the Gauss pressure gradient of a bed's first layer). They carry the
+//! Harris-Crighton solids stress (`solidsStress`, P_s 5 Pa, beta 3,
+//! theta_cp 0.62, eps 0.05): the stochastic Nanbu pairing has no enduring
+//! contacts, and without the stress the bed collapses into one overlapping
+//! layer. The outlet is a screen for the particles (`wallPatches
+//! (outlet)`). Measured sensitivities at 2 U_mf (dp / weight, 0.2-0.6 s):
+//! P_s 1 Pa 0.82 (the bed compacts onto the plate), 3 Pa 0.93, 5 Pa 0.97,
+//! 20 Pa 0.87, 100 Pa 0.60 (the stress, not the gas, then holds the bed on
+//! the plate): what the plate carries is the particle pressure at its face.
+//! The solver side that makes the plateau come out (issue #4, fixed in
+//! cylflowFoam's pEqn.H): the cell velocity from the face fluxes (the cell
+//! form gave alpha U_z = 0.19 m/s in the bottom layer against 0.52) and the
+//! harmonic face coefficient of the pressure equation (the linear one lost
+//! most of the first bed half-cell's pressure drop); before them the same
+//! bed gave 0.60 and 0.88 of the weight.
 //!
 //! # How the particles are represented
 //!
@@ -405,18 +418,180 @@ fn packed_bed_of_cylinders_follows_ergun_on_phi_dv() {
         3,
         1,
     );
-    // Interior within 6 %, not 2 %: the rod layers alternate between
-    // end-on (axis along the flow, the lower Hoelzer-Sommerfeld resistance)
-    // and broadside resistance, and at each such drag jump cylflowFoam's
-    // cell velocity departs from flux / alpha (measured U_z 0.547 m/s in
-    // the end-on layers, 0.42 in the others, against 0.468), the solver
-    // issue recorded in issue #4; the layer drag then misses its mean by
-    // about 4.5 % (measured ratio 0.955). The bed of uniform drag (spheres)
-    // shows that the rest of the chain is within 0.2 %.
+    // Interior within 2 %, as for the spheres: the rod layers alternate
+    // between end-on and broadside resistance, drag jumps at which the
+    // solver's former cell-centred velocity correction missed flux / alpha
+    // by up to 17 % (ratio 0.955 then); with the flux-reconstructed cell
+    // velocity and the harmonic face coefficient the measured ratio is
+    // 0.99.
     check_ergun(
         "packed rods",
         &bed,
         sphericity(ROD_L, ROD_D) * d_v(ROD_L, ROD_D),
-        0.06,
+        0.02,
+    );
+}
+
+// ------------------------------------------------------------ free beds
+
+/// The free-bed spheres: d = 1 mm, 1000 kg/m3, 12000 of them.
+const FREE_D: f64 = 0.001;
+const FREE_RHO: f64 = 1000.0;
+const FREE_N: usize = 12000;
+/// The distributor plate (m above the inlet): two gas-only cell layers.
+const PLATE_Z: f64 = 0.008;
+
+/// Buoyant weight of the free bed over the cross-section (Pa).
+fn free_bed_weight() -> f64 {
+    FREE_N as f64 * std::f64::consts::PI / 6.0 * FREE_D.powi(3) * (FREE_RHO - RHO_GAS) * 9.81 / AREA
+}
+
+/// Wen & Yu (1966) minimum fluidization velocity of the free-bed spheres.
+fn wen_yu_umf() -> f64 {
+    let ar = FREE_D.powi(3) * RHO_GAS * (FREE_RHO - RHO_GAS) * 9.81 / (MU_GAS * MU_GAS);
+    let re = (33.7f64 * 33.7 + 0.0408 * ar).sqrt() - 33.7;
+    re * MU_GAS / (RHO_GAS * FREE_D)
+}
+
+/// A free bed: the spheres on a 1.25 mm lattice (16 x 16 per layer, theta
+/// 0.27) above the plate, from which they settle onto it, gravity on.
+fn free_bed(name: &str, inlet_u: &str, end_time: f64) -> PathBuf {
+    let cloud = format!(
+        "FoamFile {{ version 2.0; format ascii; class dictionary; object cylinderCloudProperties; }}\n\
+         // A free bed on a distributor plate: see tests/coupled_bed.rs.\n\
+         seed 3;\ngravity (0 0 -9.81);\nsubSteps 5;\noutflow error;\n\
+         wallPatches (outlet);\n\
+         plates {{ distributor {{ point (0 0 {PLATE_Z}); normal (0 0 1); }} }}\n\
+         classes {{ bead {{ shape sphere; diameter {FREE_D}; density {FREE_RHO}; number {FREE_N}; }} }}\n\
+         injection {{ type file; file \"bed.txt\"; }}\n\
+         forces {{ dragModel Gidaspow; }}\n\
+         collisions {{ collisionModel NanbuBabovsky; restitution 0.9; friction 0.3; }}\n\
+         walls {{ restitution 0.9; friction 0.3; }}\n\
+         solidsStress {{ model HarrisCrighton; Ps 5; beta 3; thetaCp 0.62; eps 0.05; }}\n"
+    );
+    let case = bed_case(name, &cloud, inlet_u, end_time);
+    let spacing = 0.00125;
+    let mut table = String::new();
+    for k in 0..FREE_N {
+        let (i, j, l) = (k % 16, (k / 16) % 16, k / 256);
+        let x = -0.01 + spacing * (i as f64 + 0.5);
+        let y = -0.01 + spacing * (j as f64 + 0.5);
+        let z = PLATE_Z + 0.0008 + spacing * l as f64;
+        table.push_str(&format!("bead {x:.6} {y:.6} {z:.6} 0 0 1\n"));
+    }
+    std::fs::write(case.join("bed.txt"), table).expect("write bed.txt");
+    // Only the final time is written: the checks read the logged series.
+    let steps = (end_time / 5e-4).round() as u64;
+    common::set_entry(
+        &case,
+        "system/controlDict",
+        "writeInterval",
+        &steps.to_string(),
+    );
+    case
+}
+
+/// Time average of `series` over t0 < t <= t1.
+fn time_average(series: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
+    let v: Vec<f64> = series
+        .iter()
+        .filter(|(t, _)| *t > t0 && *t <= t1)
+        .map(|(_, v)| *v)
+        .collect();
+    assert!(!v.is_empty(), "no samples in ({t0}, {t1}]");
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// 0.6 s at 2 U_mf (Wen-Yu): the bed settles onto the plate within about
+/// 0.1 s and bubbles; the pressure drop averaged over 0.2-0.6 s (800 fluid
+/// steps, about 40 bubble periods of a 30 mm bed) equals the buoyant
+/// weight over the area within 5 % (the issue's tolerance). Measured 0.974;
+/// the rest is the particle pressure at the plate (the solids stress and
+/// the impacts of a bubbling bed, see the module doc), which the
+/// experimental plateau also shows as a deficit of a few per cent.
+#[test]
+fn fluidized_bed_carries_its_buoyant_weight() {
+    // Rounded as the boundary dictionary writes it.
+    let u = (2.0 * wen_yu_umf() * 1e4).round() / 1e4;
+    let case = free_bed(
+        "bed_fluidized",
+        &format!("type fixedValue; value uniform (0 0 {u:.4});"),
+        0.6,
+    );
+    let wall = run_coupled(&case);
+    let dp = time_average(&series(&case, "inletPressure"), 0.2, 0.6) * RHO_GAS;
+    let flux = -time_average(&series(&case, "inletFlux"), 0.2, 0.6) / AREA;
+    let w = free_bed_weight();
+    eprintln!(
+        "fluidized bed: U = {u:.4} m/s (2 U_mf, Wen-Yu), superficial {flux:.4} m/s, \
+         dp = {dp:.2} Pa, buoyant weight / area = {w:.2} Pa, ratio {:.4}, run {wall:.1} s",
+        dp / w
+    );
+    assert!(
+        (flux / u - 1.0).abs() < 1e-6,
+        "inlet flux {flux} m/s, expected {u}"
+    );
+    assert!(
+        (dp / w - 1.0).abs() < 0.05,
+        "fluidized bed: dp {dp:.2} Pa against the buoyant weight / area {w:.2} Pa (ratio {:.4})",
+        dp / w
+    );
+}
+
+/// A linear ramp of the inlet velocity, 0 for the first 0.15 s (the bed
+/// settles on the plate), then rising at 0.42 m/s per s (quasi-steady: the
+/// gas relaxes in milliseconds and the bed's dp follows within a few 0.01 s)
+/// to 1.1 U_mf (Wen-Yu). U_mf is read as Kunii & Levenspiel (Fluidization
+/// Engineering, 2nd ed. 1991, ch. 3) read a dp-U diagram: where the
+/// fixed-bed line meets the plateau dp = W/A (the plateau itself is the
+/// other test). The fixed-bed line is the least-squares line through the
+/// origin over the lower half of the branch (dp < W/2), where the bed is
+/// still packed; the measured branch is slightly concave (the bed loosens
+/// before it fluidizes), so Ergun's convex form a U + b U^2 would not fit
+/// it. Against Wen & Yu within 20 % (the issue's tolerance; Wen-Yu's own
+/// scatter against measured U_mf is about 30 %). Measured 1.05; the model's
+/// own expectation, Ergun at its packed voidage (theta near theta_cp =
+/// 0.62, eps = 0.4), is 0.283 m/s, 8 % above Wen-Yu's 0.262 m/s.
+#[test]
+fn minimum_fluidization_velocity_from_a_ramp() {
+    let umf = wen_yu_umf();
+    let (t0, rate) = (0.15, 0.42);
+    let u1 = 1.1 * umf;
+    let t1 = t0 + u1 / rate;
+    let case = free_bed(
+        "bed_ramp",
+        &format!(
+            "type uniformFixedValue; uniformValue table \
+             ((0 (0 0 0)) ({t0} (0 0 0)) ({t1:.6} (0 0 {u1:.6})));"
+        ),
+        (t1 * 1e3).round() / 1e3,
+    );
+    let wall = run_coupled(&case);
+    let w = free_bed_weight();
+    let p = series(&case, "inletPressure");
+    let u_at = |t: f64| if t <= t0 { 0.0 } else { rate * (t - t0) };
+    let (mut suu, mut sup, mut n) = (0.0, 0.0, 0);
+    for &(t, pk) in &p {
+        let (u, dp) = (u_at(t), pk * RHO_GAS);
+        if t > t0 + 0.05 && dp < 0.5 * w {
+            suu += u * u;
+            sup += u * dp;
+            n += 1;
+        }
+    }
+    assert!(n > 50, "too few packed-bed samples ({n})");
+    let slope = sup / suu;
+    let u_mf = w / slope;
+    let end = time_average(&p, t1 - 0.05, t1) * RHO_GAS;
+    eprintln!(
+        "velocity ramp: fixed-bed line dp = {slope:.1} U ({n} samples), weight / area \
+         {w:.2} Pa, dp at the ramp's end ({u1:.3} m/s) {end:.2} Pa, U_mf = {u_mf:.4} m/s, \
+         Wen-Yu {umf:.4} m/s, ratio {:.4}, run {wall:.1} s",
+        u_mf / umf
+    );
+    assert!(
+        (u_mf / umf - 1.0).abs() < 0.2,
+        "U_mf {u_mf:.4} m/s against Wen-Yu {umf:.4} m/s (ratio {:.3})",
+        u_mf / umf
     );
 }

@@ -110,6 +110,7 @@ fn poured(with_stress: bool) -> (Engine, ParticleClass) {
         outflow: Outflow::Error,
         spreading: false,
         extra_wall_patches: Vec::new(),
+        plates: Vec::new(),
     })
     .unwrap();
     if with_stress {

@@ -202,6 +202,32 @@ impl SolidsStress {
         }
     }
 
+    /// Makes the internal faces that lie in one of `plates` (point, unit
+    /// normal) walls for the stress, like the mesh's boundary faces (zero
+    /// normal gradient): a particle-only distributor plate carries the bed's
+    /// stress. Without this the empty cells under the plate (tau = 0) pull
+    /// the dense first layer onto the plate through the face gradient, and
+    /// with the particles of that layer lying low in their cells the pull
+    /// outweighs the push from above: measured on a ramp with the bed on a
+    /// plate, a gas pressure drop of 1.47 times the bed weight. Returns the
+    /// number of faces so marked.
+    pub fn block_plate_faces(&mut self, mesh: &Mesh, plates: &[(Vec3, Vec3)]) -> usize {
+        let (cf, sf) = (mesh.face_centres(), mesh.face_areas());
+        let mut n = 0;
+        for f in 0..self.inv_dist.len() {
+            let a = sf[f].norm();
+            let size = a.sqrt();
+            let on_plate = plates.iter().any(|(p, nrm)| {
+                (cf[f] - p).dot(nrm).abs() <= 1e-6 * size && sf[f].cross(nrm).norm() <= 1e-6 * a
+            });
+            if on_plate {
+                self.inv_dist[f] = 0.0;
+                n += 1;
+            }
+        }
+        n
+    }
+
     /// Per-cell theta, tau and the face-normal gradients of tau from the
     /// element cells and volumes.
     pub fn update_fields(
