@@ -112,6 +112,16 @@ fn bench(c: &mut Criterion) {
             group.bench_with_input(BenchmarkId::new(format!("{threads}thr"), n), &n, |b, _| {
                 b.iter(|| pool.install(|| e.step(1e-4).expect("step")))
             });
+            // The engine's own stage timers over all steps of this size
+            // (warm-up included): the shares are what to optimise next.
+            if e.counters.steps > 0 {
+                eprintln!(
+                    "{threads} thread(s), {n} cylinders, {} steps, {} wall hits:\n{}",
+                    e.counters.steps,
+                    e.counters.wall_hits,
+                    e.times.report()
+                );
+            }
         }
     }
     group.finish();

@@ -26,7 +26,6 @@ use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
 use crate::walls::{WallSet, WallSettings, WallStats};
 use rand::RngExt;
-use rayon::prelude::*;
 use std::time::{Duration, Instant};
 
 /// Runs one stage and adds its wall-clock time to the stage's timer.
@@ -373,39 +372,22 @@ impl Engine {
             elem_pos,
             ..
         } = &mut self.cloud;
-        let lost: usize = cell
-            .par_iter_mut()
-            .enumerate()
-            .map(|(i, ci)| {
-                let hint = (*ci != u32::MAX).then_some(*ci);
-                *ci = mesh.locate(&pos[i], hint).unwrap_or(u32::MAX);
-                usize::from(*ci == u32::MAX)
-            })
-            .sum();
-        // Elements: per particle, contiguous ranges (parallel over particles).
-        let starts: &[u32] = elem_start;
-        let cells: &[u32] = cell;
-        let n_el_total = elem_cell.len();
-        elem_cell
-            .par_iter_mut()
-            .zip(elem_pos.par_iter_mut())
-            .enumerate()
-            .for_each(|(e, (ec, ep))| {
-                // Particle of element e: the last start <= e.
-                let i = starts.partition_point(|&s| (s as usize) <= e) - 1;
-                let cl = &classes[class[i] as usize];
-                let j = e - starts[i] as usize;
-                let a = q[i] * Vec3::z();
-                *ep = pos[i]
-                    + crate::physics::elements::element_offset(cl.length, cl.n_elements, j) * a;
-                let hint = if *ec != u32::MAX {
-                    Some(*ec)
-                } else {
-                    (cells[i] != u32::MAX).then_some(cells[i])
-                };
-                *ec = mesh.locate(ep, hint).unwrap_or(cells[i]);
-            });
-        debug_assert_eq!(n_el_total, self.cloud.n_elements_total());
+        if elem_cell.len() != elem_pos.len() {
+            return Err(Error::Runtime(format!(
+                "locate: {} element cells for {} element positions",
+                elem_cell.len(),
+                elem_pos.len()
+            )));
+        }
+        let ctx = LocateCtx {
+            mesh,
+            classes,
+            class,
+            pos,
+            q,
+            elem_start,
+        };
+        let lost = locate_range(&ctx, 0, 0, cell, elem_cell, elem_pos)?;
         if lost > 0 {
             self.handle_outflow()?;
         }
@@ -582,4 +564,93 @@ impl Engine {
             f.alpha.extend_from_slice(alpha);
         }
     }
+}
+
+/// What the locate stage reads (per particle).
+struct LocateCtx<'a> {
+    mesh: &'a Mesh,
+    classes: &'a [crate::state::ParticleClass],
+    class: &'a [u32],
+    pos: &'a [Vec3],
+    q: &'a [crate::state::Quat],
+    elem_start: &'a [u32],
+}
+
+/// Particles per sequential leaf of the parallel locate (a leaf of 1024
+/// cylinders is ~10 us of work: far above rayon's per-task cost, and 1e3
+/// cylinders stay on one thread).
+const LOCATE_LEAF: usize = 1024;
+
+/// Locates particles `first..first + cell.len()` (their centroid cells in
+/// `cell`) and their elements (`elem_cell`, `elem_pos`, whose first entry is
+/// element `elem_first`), splitting in halves on the rayon pool. Returns
+/// the number of particles whose centroid left the mesh.
+///
+/// Per particle the axis is computed once and each element is located from
+/// its own previous cell (the centroid's when it has none), falling back to
+/// the centroid's cell when the element is outside the mesh: the same
+/// answers as locating every element on its own, without a search for the
+/// element's particle.
+fn locate_range(
+    ctx: &LocateCtx,
+    first: usize,
+    elem_first: usize,
+    cell: &mut [u32],
+    elem_cell: &mut [u32],
+    elem_pos: &mut [Vec3],
+) -> Result<usize> {
+    let layout = |i: usize| {
+        Error::Runtime(format!(
+            "locate: elements of particle {i} are not contiguous in particle order"
+        ))
+    };
+    let n = cell.len();
+    if n > LOCATE_LEAF {
+        let mid = n / 2;
+        let e_mid = (ctx.elem_start[first + mid] as usize)
+            .checked_sub(elem_first)
+            .filter(|&e| e <= elem_cell.len())
+            .ok_or_else(|| layout(first + mid))?;
+        let (c0, c1) = cell.split_at_mut(mid);
+        let (ec0, ec1) = elem_cell.split_at_mut(e_mid);
+        let (ep0, ep1) = elem_pos.split_at_mut(e_mid);
+        let (a, b) = rayon::join(
+            || locate_range(ctx, first, elem_first, c0, ec0, ep0),
+            || locate_range(ctx, first + mid, elem_first + e_mid, c1, ec1, ep1),
+        );
+        return Ok(a? + b?);
+    }
+    let mesh = ctx.mesh;
+    let mut lost = 0;
+    for (k, ci) in cell.iter_mut().enumerate() {
+        let i = first + k;
+        let hint = (*ci != u32::MAX).then_some(*ci);
+        *ci = mesh.locate(&ctx.pos[i], hint).unwrap_or(u32::MAX);
+        lost += usize::from(*ci == u32::MAX);
+        let cl = ctx
+            .classes
+            .get(ctx.class[i] as usize)
+            .ok_or_else(|| Error::Runtime(format!("locate: particle {i} of unknown class")))?;
+        let e0 = (ctx.elem_start[i] as usize)
+            .checked_sub(elem_first)
+            .ok_or_else(|| layout(i))?;
+        let range = e0..e0 + cl.n_elements;
+        let (Some(ecs), Some(eps)) = (elem_cell.get_mut(range.clone()), elem_pos.get_mut(range))
+        else {
+            return Err(layout(i));
+        };
+        let a = ctx.q[i] * Vec3::z();
+        let centroid_cell = *ci;
+        for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
+            *ep = ctx.pos[i]
+                + crate::physics::elements::element_offset(cl.length, cl.n_elements, j) * a;
+            let hint = if *ec != u32::MAX {
+                Some(*ec)
+            } else {
+                (centroid_cell != u32::MAX).then_some(centroid_cell)
+            };
+            *ec = mesh.locate(ep, hint).unwrap_or(centroid_cell);
+        }
+    }
+    Ok(lost)
 }

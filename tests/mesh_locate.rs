@@ -197,3 +197,45 @@ fn airfoil_mesh_random_points_match_brute_force() {
     assert!(inside > n / 2);
     assert_eq!(multi, 0);
 }
+
+/// The inner boxes (the constant-time "same cell" test of Mesh::locate):
+/// every point of a cell's inner box passes that cell's face-plane test and
+/// brute force finds that cell, on the skewed mesh (non-axis-aligned faces:
+/// the inscribed-cube boxes) and the axis-aligned box mesh (the shrunk
+/// bounding boxes, which must cover all of each cell but a sliver of 1e-9 of
+/// its size: the volume ratio is 1 - O(1e-8)).
+#[test]
+fn inner_boxes_are_inside_their_cells() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let skewed = skewed_mesh("locate_inner_boxes");
+    let boxes = Mesh::box_mesh([5, 4, 3], [-1.0, 0.0, 2.0], [1.0, 0.5, 2.3]).unwrap();
+    for (mesh, min_ratio) in [(&skewed, 0.0), (&boxes, 1.0 - 1e-6)] {
+        let mut non_empty = 0;
+        for c in 0..mesh.n_cells() as u32 {
+            let b = mesh.cell_inner_box(c);
+            let e = b.extent();
+            if !(e.x >= 0.0 && e.y >= 0.0 && e.z >= 0.0) {
+                continue;
+            }
+            non_empty += 1;
+            let vol = e.x * e.y * e.z;
+            assert!(
+                vol >= min_ratio * mesh.cell_volumes()[c as usize],
+                "cell {c}: inner box volume {vol}"
+            );
+            for k in 0..200 {
+                // The corners and random points.
+                let t = if k < 8 {
+                    Vec3::new((k & 1) as f64, ((k >> 1) & 1) as f64, ((k >> 2) & 1) as f64)
+                } else {
+                    Vec3::new(rng.random(), rng.random(), rng.random())
+                };
+                let p = b.min + e.component_mul(&t);
+                assert!(mesh.contains(c, &p), "cell {c}: {p:?} of its inner box");
+                assert_eq!(mesh.locate_brute(&p), Some(c));
+            }
+        }
+        // Every cell of these convex meshes has a non-empty inner box.
+        assert_eq!(non_empty, mesh.n_cells());
+    }
+}

@@ -16,12 +16,106 @@
 //! candidate cells, tested in increasing index order (so the answer is the
 //! lowest-index cell that contains `p`, exactly what a brute-force search over
 //! all cells gives).
+//!
+//! Fast path: a point inside its hint cell's inner box ([`inner_boxes`]: a
+//! box every point of which passes the cell's face-plane test with a wide
+//! margin) is in that cell without a face being read. This is exactly the
+//! walk's first step for such a point, so the answers do not change; it
+//! makes the common case (a particle still in last step's cell) cost six
+//! comparisons. The faces of each cell are stored contiguously with their
+//! centre, owner-oriented area vector and the cell across ([`HalfFace`]),
+//! so the test and the walk read one record per face instead of indexing
+//! three face arrays.
 
 use super::{Aabb, Mesh};
+use crate::state::Vec3;
 
 /// Walk steps [`Mesh::locate`] tries before the grid.
 pub const LOCATE_WALK_STEPS: usize = 16;
-use crate::state::Vec3;
+
+/// One face of one cell, as that cell's inside test and walk read it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct HalfFace {
+    /// Face centre C_f.
+    pub(crate) centre: Vec3,
+    /// Area vector S_f in the OWNER's orientation (so that both cells of a
+    /// face compute the same d = (p - C_f) . S_f, see the module docs).
+    pub(crate) area: Vec3,
+    /// The cell on the other side (u32::MAX for a boundary face).
+    pub(crate) across: u32,
+    /// Whether this cell owns the face.
+    pub(crate) owned: bool,
+}
+
+impl HalfFace {
+    /// Is `p` on the outer side of this face's plane (with the tie rule)?
+    #[inline]
+    fn outside(&self, p: &Vec3) -> bool {
+        let d = (p - self.centre).dot(&self.area);
+        if self.owned { d > 0.0 } else { d <= 0.0 }
+    }
+}
+
+/// Per cell, an axis-aligned box whose every point passes the face-plane
+/// inside test of the cell with a margin far above the test's round-off:
+/// the cell's bounding box shrunk by three margins when it qualifies (a
+/// hexahedron with axis-aligned faces: the whole cell but a sliver), else
+/// the cube inscribed in the sphere about the cell centre that touches the
+/// nearest face plane, else (a cell whose centre fails its own planes) the
+/// empty box. The margin is 1e-9 of the cell's diagonal plus 1e-13 of the
+/// coordinates' magnitude (the rounding of `p - C_f`); a box qualifies when
+/// all its corners lie at least one margin inside every face plane, which by
+/// linearity holds for every point of the box.
+pub(crate) fn inner_boxes(
+    offsets: &[u32],
+    half_faces: &[HalfFace],
+    centres: &[Vec3],
+    bbox: &[Aabb],
+) -> Vec<Aabb> {
+    (0..centres.len())
+        .map(|c| {
+            let hf = &half_faces[offsets[c] as usize..offsets[c + 1] as usize];
+            let b = &bbox[c];
+            let scale = b.min.abs().max().max(b.max.abs().max());
+            let margin = 1e-9 * b.extent().norm() + 1e-13 * scale;
+            // Signed distance outward from the face plane (negative inside).
+            let out = |h: &HalfFace, x: &Vec3| {
+                let n = h.area.norm();
+                let d = (x - h.centre).dot(&h.area) / n;
+                if h.owned { d } else { -d }
+            };
+            let fits = |bx: &Aabb| {
+                bx.min.iter().zip(bx.max.iter()).all(|(lo, hi)| lo <= hi)
+                    && (0..8).all(|k| {
+                        let corner = Vec3::new(
+                            if k & 1 == 0 { bx.min.x } else { bx.max.x },
+                            if k & 2 == 0 { bx.min.y } else { bx.max.y },
+                            if k & 4 == 0 { bx.min.z } else { bx.max.z },
+                        );
+                        hf.iter().all(|h| out(h, &corner) <= -margin)
+                    })
+            };
+            let shrunk = b.inflated(-3.0 * margin);
+            if fits(&shrunk) {
+                return shrunk;
+            }
+            let r = -hf
+                .iter()
+                .map(|h| out(h, &centres[c]))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let half = (r - 3.0 * margin) / 3f64.sqrt();
+            let cube = Aabb {
+                min: centres[c].add_scalar(-half),
+                max: centres[c].add_scalar(half),
+            };
+            if half > 0.0 && fits(&cube) {
+                cube
+            } else {
+                Aabb::empty()
+            }
+        })
+        .collect()
+}
 
 /// Uniform grid over the domain's bounding box; each bucket lists (in
 /// increasing order) the cells whose slightly inflated bounding box overlaps it.
@@ -139,32 +233,35 @@ impl Grid {
 impl Mesh {
     /// The face-plane inside test (see the module docs for the tie rule).
     pub fn contains(&self, c: u32, p: &Vec3) -> bool {
-        for &f in self.cell_faces(c) {
-            let fi = f as usize;
-            let d = (p - self.face_centres[fi]).dot(&self.face_areas[fi]);
-            if self.owner[fi] == c {
-                if d > 0.0 {
-                    return false;
-                }
-            } else if d <= 0.0 {
-                return false;
-            }
-        }
-        true
+        self.cell_half_faces(c).iter().all(|h| !h.outside(p))
+    }
+
+    /// The faces of cell `c` in the order of [`Mesh::cell_faces`].
+    fn cell_half_faces(&self, c: u32) -> &[HalfFace] {
+        let c = c as usize;
+        &self.half_faces[self.cell_face_offsets[c] as usize..self.cell_face_offsets[c + 1] as usize]
     }
 
     /// The cell containing `p`: a walk from `hint` (the cell the point was in
     /// before, or any nearby cell), then the grid when the walk fails or no
     /// hint is given. None when no cell contains `p` (outside the domain).
     ///
+    /// A point inside the hint cell's inner box (module docs) is answered
+    /// without looking at a face: the walk would stop at its first step
+    /// there too, so the answer is the same.
+    ///
     /// The walk is given [`LOCATE_WALK_STEPS`] steps: a grid query costs
     /// about as much as one or two walk steps (benches/locate.rs), so a hint
     /// many cells away is better answered by the grid.
+    #[inline]
     pub fn locate(&self, p: &Vec3, hint: Option<u32>) -> Option<u32> {
-        if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells)
-            && let Some(c) = self.walk(p, h, LOCATE_WALK_STEPS)
-        {
-            return Some(c);
+        if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells) {
+            if self.inner[h as usize].contains(p) {
+                return Some(h);
+            }
+            if let Some(c) = self.walk(p, h, LOCATE_WALK_STEPS) {
+                return Some(c);
+            }
         }
         self.locate_indexed(p)
     }
@@ -181,30 +278,28 @@ impl Mesh {
             let cc = self.cell_centres[c as usize];
             let dir = p - cc;
             let mut exit: Option<(f64, u32)> = None;
-            for &f in self.cell_faces(c) {
-                let fi = f as usize;
-                let sf = self.face_areas[fi];
-                let d = (p - self.face_centres[fi]).dot(&sf);
-                let own = self.owner[fi] == c;
-                let outside = if own { d > 0.0 } else { d <= 0.0 };
-                if !outside {
+            for h in self.cell_half_faces(c) {
+                if !h.outside(p) {
                     continue;
                 }
-                let s = if own { sf } else { -sf };
+                let s = if h.owned { h.area } else { -h.area };
                 let den = dir.dot(&s);
                 let lambda = if den > 0.0 {
-                    (self.face_centres[fi] - cc).dot(&s) / den
+                    (h.centre - cc).dot(&s) / den
                 } else {
                     f64::INFINITY
                 };
                 if exit.is_none_or(|(l, _)| lambda < l) {
-                    exit = Some((lambda, f));
+                    exit = Some((lambda, h.across));
                 }
             }
-            let Some((_, f)) = exit else {
+            let Some((_, next)) = exit else {
                 return Some(c);
             };
-            c = self.across(f, c)?;
+            if next == u32::MAX {
+                return None;
+            }
+            c = next;
         }
         None
     }

@@ -14,6 +14,7 @@ mod locate;
 mod read;
 
 pub use locate::{Grid, LOCATE_WALK_STEPS};
+use locate::{HalfFace, inner_boxes};
 
 use crate::error::{Error, Result};
 use crate::state::Vec3;
@@ -163,6 +164,13 @@ pub struct Mesh {
     grid: Grid,
     /// Steps after which a walk gives up and the grid is used.
     max_walk: usize,
+    /// The faces of every cell as the inside test and the walk read them,
+    /// contiguous per cell (indexed like `cell_faces`): one cache-friendly
+    /// record instead of three scattered face arrays.
+    half_faces: Vec<HalfFace>,
+    /// Per cell, a box certainly inside the cell (see [`locate`]): the
+    /// constant-time "still in the same cell" test.
+    inner: Vec<Aabb>,
 }
 
 /// Names of the files for messages while checking a mesh.
@@ -429,6 +437,27 @@ impl Mesh {
         }
         let grid = Grid::new(&cell_bbox, &bbox);
         let max_walk = 64 + 4 * (n_cells as f64).sqrt() as usize;
+        let half_faces: Vec<HalfFace> = (0..n_cells)
+            .flat_map(|c| {
+                cell_faces[cell_face_offsets[c] as usize..cell_face_offsets[c + 1] as usize]
+                    .iter()
+                    .map(move |&f| (c, f as usize))
+            })
+            .map(|(c, f)| {
+                let owned = owner[f] as usize == c;
+                HalfFace {
+                    centre: face_centres[f],
+                    area: face_areas[f],
+                    across: match neighbour.get(f) {
+                        Some(&nb) if owned => nb,
+                        Some(_) => owner[f],
+                        None => u32::MAX,
+                    },
+                    owned,
+                }
+            })
+            .collect();
+        let inner = inner_boxes(&cell_face_offsets, &half_faces, &cell_centres, &cell_bbox);
         Ok(Mesh {
             points,
             face_offsets,
@@ -448,6 +477,8 @@ impl Mesh {
             bbox,
             grid,
             max_walk,
+            half_faces,
+            inner,
         })
     }
 
@@ -510,6 +541,11 @@ impl Mesh {
         } else {
             self.owner[f as usize]
         })
+    }
+    /// A box inside cell `c` in which every point passes the cell's inside
+    /// test (possibly empty; see [`Mesh::locate`] for its use).
+    pub fn cell_inner_box(&self, c: u32) -> &Aabb {
+        &self.inner[c as usize]
     }
     pub fn cell_bbox(&self, c: u32) -> &Aabb {
         &self.cell_bbox[c as usize]
