@@ -134,6 +134,10 @@ pub struct WallSet {
     dims: [usize; 3],
     cell_start: Vec<u32>,
     cell_faces: Vec<u32>,
+    /// Per index cell, the Chebyshev distance (in cells, capped at 255) to
+    /// the nearest cell that lists a face: the broad phase that lets a
+    /// particle far from every wall skip the sweep.
+    clearance: Vec<u8>,
     shapes: Vec<BodyShape>,
 }
 
@@ -255,15 +259,113 @@ impl WallSet {
                 }
             }
         }
+        self.clearance = self.chebyshev_clearance();
+    }
+
+    /// Multi-source breadth-first search over the 26-neighbourhood from the
+    /// non-empty index cells: the exact Chebyshev (max-norm) index distance
+    /// of every cell to the nearest non-empty one, capped at 255.
+    fn chebyshev_clearance(&self) -> Vec<u8> {
+        let [nx, ny, nz] = self.dims;
+        let n = nx * ny * nz;
+        let mut dist = vec![u8::MAX; n];
+        let mut front: Vec<usize> = (0..n)
+            .filter(|&c| self.cell_start[c + 1] > self.cell_start[c])
+            .collect();
+        for &c in &front {
+            dist[c] = 0;
+        }
+        let mut next = Vec::new();
+        let mut d = 0u8;
+        while !front.is_empty() && d < u8::MAX - 1 {
+            d += 1;
+            next.clear();
+            for &c in &front {
+                let (i, j, k) = (c / (ny * nz), (c / nz) % ny, c % nz);
+                for i2 in i.saturating_sub(1)..=(i + 1).min(nx - 1) {
+                    for j2 in j.saturating_sub(1)..=(j + 1).min(ny - 1) {
+                        for k2 in k.saturating_sub(1)..=(k + 1).min(nz - 1) {
+                            let c2 = (i2 * ny + j2) * nz + k2;
+                            if dist[c2] == u8::MAX {
+                                dist[c2] = d;
+                                next.push(c2);
+                            }
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut front, &mut next);
+        }
+        dist
+    }
+
+    /// Broad phase: does the sweep of [`Self::earliest_hit`] find no listed
+    /// face for the particle at `x` (velocity `v`, world angular speed
+    /// `spin`, bounding radius `radius`) over the drift `dt`? It computes
+    /// the same index-cell range as the sweep (the centroid path grown by
+    /// `radius (1 + spin dt)`, padded) and answers true when no cell of that
+    /// range lists a face: at once when the whole range is within the empty
+    /// Chebyshev neighbourhood of `x`'s cell (its index distance to the
+    /// range's far corner below the cell's clearance), else cell by cell.
+    /// Then the sweep would consider no face, so skipping it (and the
+    /// rotation matrices it needs) changes nothing.
+    #[inline]
+    fn far_from_faces(&self, radius: f64, x: &Vec3, v: &Vec3, spin: f64, dt: f64) -> bool {
+        if self.faces.is_empty() {
+            return true;
+        }
+        // Padded by 1e-12 relative over the sweep's own reach: `spin` comes
+        // from the body-frame angular velocity, the sweep's from the world
+        // one (equal but for rounding), so this box holds the sweep's box.
+        let reach = radius * (1.0 + spin * dt) * (1.0 + 1e-12) + 2e-12;
+        let c = self.cell_index(x);
+        let at = |i: usize, j: usize, k: usize| (i * self.dims[1] + j) * self.dims[2] + k;
+        let clear = self.clearance[at(c[0], c[1], c[2])] as f64;
+        // Far from every listed cell: the range lies within floor(r/h) + 1
+        // index steps of x's cell (r bounds its extent from x on each axis),
+        // one more step for the rounding of the index computation.
+        // (A truncating cast is the floor here; NaN fails the first test.)
+        let steps = (reach + v.abs().max() * dt) * (1.0 + 1e-12) / self.cell;
+        if steps < 1e9 && clear as i64 > steps as i64 + 2 {
+            return true;
+        }
+        let end = x + v * dt;
+        let lo = x.inf(&end) - Vec3::repeat(reach);
+        let hi = x.sup(&end) + Vec3::repeat(reach);
+        let (a, b) = self.cell_range(&lo, &hi);
+        let m = (0..3)
+            .map(|k| c[k].saturating_sub(a[k]).max(b[k].saturating_sub(c[k])))
+            .max()
+            .unwrap_or(0);
+        if m < clear as usize {
+            return true;
+        }
+        // Near a listed cell: look at every cell of the range (as the sweep would).
+        (a[0]..=b[0]).all(|i| {
+            (a[1]..=b[1]).all(|j| (a[2]..=b[2]).all(|k| self.clearance[at(i, j, k)] > 0))
+        })
     }
 
     /// Clamped cell index range of a box.
     fn cell_range(&self, lo: &Vec3, hi: &Vec3) -> ([usize; 3], [usize; 3]) {
-        let idx = |p: &Vec3, k: usize| {
-            let c = ((p[k] - self.lo[k]) / self.cell).floor();
-            c.clamp(0.0, (self.dims[k] - 1) as f64) as usize
-        };
-        ([0, 1, 2].map(|k| idx(lo, k)), [0, 1, 2].map(|k| idx(hi, k)))
+        (self.cell_index(lo), self.cell_index(hi))
+    }
+
+    /// Index cell of a point, clamped to the grid: floor and clamp to
+    /// 0..dims-1 per axis. A truncating cast is the floor of a positive
+    /// number, and NaN goes to 0 as with f64::clamp (the baseline x86-64
+    /// target has no rounding instruction: f64::floor is a library call,
+    /// which made this the main cost of the broad phase).
+    #[inline]
+    fn cell_index(&self, p: &Vec3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = (p[k] - self.lo[k]) / self.cell;
+            if c > 0.0 {
+                c.min((self.dims[k] - 1) as f64) as i64 as usize
+            } else {
+                0
+            }
+        })
     }
 
     /// Apply the wall impacts of the coming drift of length `dt` (see the
@@ -292,6 +394,11 @@ impl WallSet {
             .enumerate()
             .map(|(i, (v, w))| {
                 let shape = &this.shapes[class[i] as usize];
+                if this.planes.is_empty()
+                    && this.far_from_faces(shape.bounding_radius(), &pos[i], v, w.norm(), dt)
+                {
+                    return WallStats::default();
+                }
                 this.particle(shape, &pos[i], &q[i], v, w, dt, &law)
             })
             .reduce(WallStats::default, |a, b| WallStats {
