@@ -482,6 +482,10 @@ impl WallSet {
             }
         };
         let reach = shape.bounding_radius();
+        // The axis at the sample times, computed once per particle when a
+        // plane first needs them (not once per face and sample: the same
+        // rotations, so the same numbers).
+        let mut sampled: Option<[Vec3; SWEEP_SAMPLES + 1]> = None;
         let mut consider = |n: &Vec3, offset: f64, face: Option<&Face>| {
             // The centroid must be inside (a crossed centroid is not a contact).
             if n.dot(x) >= offset {
@@ -493,17 +497,27 @@ impl WallSet {
             if offset - n.dot(x) - reach - n.dot(v).max(0.0) * dt > 0.0 {
                 return;
             }
-            let gap_at = |t: f64| {
-                let arm = support_arm(shape, &axis_at(t), n);
+            let axes = sampled.get_or_insert_with(|| {
+                std::array::from_fn(|k| {
+                    if k <= samples {
+                        axis_at(dt * k as f64 / samples as f64)
+                    } else {
+                        *axis
+                    }
+                })
+            });
+            let gap_with = |t: f64, a: &Vec3| {
+                let arm = support_arm(shape, a, n);
                 (offset - n.dot(&(x + v * t + arm)), arm)
             };
+            let gap_at = |t: f64| gap_with(t, &axis_at(t));
             // Contact point approaching the wall at sub-time t with arm r?
             let approaching = |arm: &Vec3| n.dot(&(v + w.cross(arm))) > 0.0;
             // First time at which the support point is at or beyond the
             // plane while approaching it: the sign change of the gap inside
             // a sub-interval (linear interpolation, exact without rotation),
             // or a sample time at which the body overlaps the plane.
-            let (gap0, arm0) = gap_at(0.0);
+            let (gap0, arm0) = gap_with(0.0, &axes[0]);
             let mut found = None;
             if gap0 <= 0.0 && approaching(&arm0) {
                 found = Some((0.0, arm0, true));
@@ -511,7 +525,7 @@ impl WallSet {
                 let mut prev = (0.0, gap0);
                 for k in 1..=samples {
                     let tk = dt * k as f64 / samples as f64;
-                    let (gk, arm_k) = gap_at(tk);
+                    let (gk, arm_k) = gap_with(tk, &axes[k]);
                     if gk <= 0.0 {
                         if prev.1 > 0.0 {
                             let t = prev.0 + (tk - prev.0) * prev.1 / (prev.1 - gk);
@@ -579,12 +593,24 @@ impl WallSet {
                 return best;
             }
             let (a, b) = self.cell_range(&lo, &hi);
+            let mut seen = [0u32; 32];
+            let mut n_seen = 0;
             for i in a[0]..=b[0] {
                 for j in a[1]..=b[1] {
                     for k in a[2]..=b[2] {
                         let c = (i * self.dims[1] + j) * self.dims[2] + k;
                         let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
                         for &fi in &self.cell_faces[range] {
+                            // A face listed in several of these cells is
+                            // considered once (a repeat finds the same time,
+                            // which never replaces the best hit).
+                            if seen[..n_seen].contains(&fi) {
+                                continue;
+                            }
+                            if n_seen < seen.len() {
+                                seen[n_seen] = fi;
+                                n_seen += 1;
+                            }
                             let f = &self.faces[fi as usize];
                             consider(&f.normal, f.offset, Some(f));
                         }
