@@ -341,9 +341,8 @@ impl WallSet {
             return true;
         }
         // Near a listed cell: look at every cell of the range (as the sweep would).
-        (a[0]..=b[0]).all(|i| {
-            (a[1]..=b[1]).all(|j| (a[2]..=b[2]).all(|k| self.clearance[at(i, j, k)] > 0))
-        })
+        (a[0]..=b[0])
+            .all(|i| (a[1]..=b[1]).all(|j| (a[2]..=b[2]).all(|k| self.clearance[at(i, j, k)] > 0)))
     }
 
     /// Clamped cell index range of a box.
@@ -389,9 +388,12 @@ impl WallSet {
             class,
             ..
         } = cloud;
+        // Most particles leave at the broad phase (tens of ns): tasks of at
+        // least 512 keep the rayon overhead below the work.
         vel.par_iter_mut()
             .zip(omega.par_iter_mut())
             .enumerate()
+            .with_min_len(512)
             .map(|(i, (v, w))| {
                 let shape = &this.shapes[class[i] as usize];
                 if this.planes.is_empty()
@@ -523,9 +525,9 @@ impl WallSet {
                 found = Some((0.0, arm0, true));
             } else {
                 let mut prev = (0.0, gap0);
-                for k in 1..=samples {
+                for (k, axis_k) in axes.iter().enumerate().take(samples + 1).skip(1) {
                     let tk = dt * k as f64 / samples as f64;
-                    let (gk, arm_k) = gap_with(tk, &axes[k]);
+                    let (gk, arm_k) = gap_with(tk, axis_k);
                     if gk <= 0.0 {
                         if prev.1 > 0.0 {
                             let t = prev.0 + (tk - prev.0) * prev.1 / (prev.1 - gk);
