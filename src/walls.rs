@@ -681,3 +681,57 @@ fn bbox(vs: &[Vec3]) -> (Vec3, Vec3) {
     }
     (lo, hi)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{ParticleClass, Quat};
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The broad phase is exact in one direction: whenever it lets a
+    /// particle skip, the full sweep finds no impact. Checked on the
+    /// polygon faces of a box mesh for random states up to 20 m/s and
+    /// 3000 rad/s with dt = 1 ms (sweeps of up to ~2 cm, two cells), many of
+    /// them near walls; both outcomes must occur and the hits must be there.
+    #[test]
+    fn broad_phase_skips_only_particles_the_sweep_would_not_hit() {
+        let mesh = crate::mesh::Mesh::box_mesh([10, 10, 20], [0.0; 3], [0.1, 0.1, 0.2]).unwrap();
+        let set = WallSet::from_faces(mesh.wall_faces().map(|f| WallPolygon {
+            vertices: f.vertices().collect(),
+            centre: f.centre,
+            normal_out: f.normal,
+        }))
+        .unwrap();
+        let shape = BodyShape::of(&ParticleClass {
+            name: "c".into(),
+            length: 0.006,
+            diameter: 0.002,
+            density: 800.0,
+            n_elements: 4,
+        });
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
+        let dt = 1e-3;
+        let (mut skipped, mut swept, mut hits) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let x = Vec3::new(u(0.002, 0.098), u(0.002, 0.098), u(0.002, 0.198));
+            let v = Vec3::new(u(-20.0, 20.0), u(-20.0, 20.0), u(-20.0, 20.0));
+            let w = Vec3::new(u(-3e3, 3e3), u(-3e3, 3e3), u(-3e3, 3e3));
+            let q = Quat::from_scaled_axis(Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0)));
+            let axis = q * Vec3::z();
+            let hit = set.earliest_hit(&shape, &x, &axis, &v, &w, dt);
+            if set.far_from_faces(shape.bounding_radius(), &x, &v, w.norm(), dt) {
+                skipped += 1;
+                assert!(hit.is_none(), "skipped a particle at {x:?} that hits");
+            } else {
+                swept += 1;
+                hits += usize::from(hit.is_some());
+            }
+        }
+        assert!(
+            skipped > 1000 && swept > 1000 && hits > 100,
+            "{skipped} {swept} {hits}"
+        );
+    }
+}

@@ -1,0 +1,139 @@
+//! The particle step (locate, gather, forces, integrate, walls) gives the
+//! same bits on 1 and 2 rayon threads, and the located cells are the
+//! brute-force ones: cylinders thrown about a closed box of wall faces fast
+//! enough to change cells and hit walls every few steps.
+
+use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
+use cylflow::coupling::{CouplingSettings, Deposit};
+use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
+use cylflow::mesh::Mesh;
+use cylflow::physics::ForceSettings;
+use cylflow::pipeline::{Engine, EngineSetup, Outflow};
+use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
+use cylflow::turbulence::Dispersion;
+use cylflow::walls::WallSettings;
+use rand::{RngExt, SeedableRng};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+fn engine(n: usize) -> Engine {
+    let mesh = Mesh::box_mesh([10, 10, 20], [0.0; 3], [0.1, 0.1, 0.2]).unwrap();
+    let mut cloud = Cloud {
+        classes: vec![ParticleClass {
+            name: "pellet".into(),
+            length: 0.006,
+            diameter: 0.002,
+            density: 800.0,
+            n_elements: 4,
+        }],
+        ..Default::default()
+    };
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(7);
+    let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
+    for i in 0..n {
+        let x = Vec3::new(u(0.005, 0.095), u(0.005, 0.095), u(0.005, 0.195));
+        let v = Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0));
+        let w = Vec3::new(u(-300.0, 300.0), u(-300.0, 300.0), u(-300.0, 300.0));
+        let q = Quat::from_scaled_axis(Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0)));
+        cloud.push(i as u64, 0, x, v, q, w);
+    }
+    let n_cells = mesh.n_cells();
+    let rho = 1.2;
+    let mut gas = CellFields::uniform(
+        n_cells,
+        Vec3::new(0.0, 0.0, 2.0),
+        rho * Vec3::new(0.0, 0.0, -9.81),
+        0.0,
+        0.0,
+        1.5e-5,
+    );
+    // Dense and dilute cells: both branches of the Gidaspow drag.
+    for (c, a) in gas.alpha.iter_mut().enumerate() {
+        *a = if c % 3 == 0 {
+            0.6
+        } else {
+            1.0 - 0.01 * (c % 7) as f64
+        };
+    }
+    Engine::new(EngineSetup {
+        cloud,
+        mesh: Some(mesh),
+        gas: GasSource::Cells(gas),
+        gas_props: GasProperties { rho, nu: 1.5e-5 },
+        gravity: Vec3::new(0.0, 0.0, -9.81),
+        seed: 1,
+        interpolation: Interpolation::Cell,
+        force_settings: ForceSettings::default(),
+        wall_settings: WallSettings::default(),
+        dispersion: Dispersion::from_name("none", "test".as_ref(), "model").unwrap(),
+        collisions: CollisionStage::new(
+            CollisionSettings {
+                collision_model: CollisionModel::None,
+                ..Default::default()
+            },
+            n_cells,
+        ),
+        deposit: Deposit::new(CouplingSettings::default()).unwrap(),
+        outflow: Outflow::Error,
+        spreading: false,
+        extra_wall_patches: Vec::new(),
+    })
+    .unwrap()
+}
+
+fn run(threads: usize) -> Engine {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    // 3000 cylinders: several rayon leaves of every stage.
+    let mut e = engine(3000);
+    pool.install(|| {
+        for _ in 0..100 {
+            e.step(2e-4).unwrap();
+        }
+    });
+    e
+}
+
+#[test]
+fn step_is_bitwise_independent_of_threads_and_cells_are_brute_force() {
+    let (a, b) = (run(1), run(2));
+    let bits = |v: &[Vec3]| {
+        v.iter()
+            .flat_map(|x| x.iter().map(|c| c.to_bits()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a.cloud.pos), bits(&b.cloud.pos));
+    assert_eq!(bits(&a.cloud.vel), bits(&b.cloud.vel));
+    assert_eq!(bits(&a.cloud.omega), bits(&b.cloud.omega));
+    assert_eq!(bits(&a.cloud.elem_force), bits(&b.cloud.elem_force));
+    let qb = |e: &Engine| {
+        e.cloud
+            .q
+            .iter()
+            .flat_map(|q| q.coords.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(qb(&a), qb(&b));
+    assert_eq!(a.cloud.elem_cell, b.cloud.elem_cell);
+    assert_eq!(a.counters.wall_hits, b.counters.wall_hits);
+    // The scene must exercise the walls (and hence cell changes).
+    assert!(
+        a.counters.wall_hits > 100,
+        "{} wall hits",
+        a.counters.wall_hits
+    );
+    // Located at the start of the last step: every element in the cell
+    // brute force finds for the position it was located at (the box cells
+    // partition the domain, so the answer is unique); an element outside the
+    // mesh takes its centroid's cell.
+    let mesh = a.mesh.as_ref().unwrap();
+    for i in 0..a.cloud.len() {
+        for e in a.cloud.elements(i) {
+            let expect = mesh
+                .locate_brute(&a.cloud.elem_pos[e])
+                .unwrap_or(a.cloud.cell[i]);
+            assert_eq!(a.cloud.elem_cell[e], expect, "particle {i} element {e}");
+        }
+    }
+}
