@@ -5,6 +5,13 @@
 //! six sides walls, a uniform upward gas (2 m/s), Gidaspow drag, cylinders of
 //! 6 x 2 mm on a lattice with random orientations.
 //!
+//! The cloud is put back to its initial lattice every [`RESET_STEPS`] steps
+//! (untimed): criterion runs some 10^4 steps of the smallest size but only
+//! tens of the largest, and without the reset the 1e3 cylinders had all
+//! fallen to the floor (no collisions here) and were measuring a pile
+//! resting on a wall (0.45 wall impacts per particle and step) while the 1e6
+//! were still in free flight.
+//!
 //! `cargo bench --bench particle_step`; `CYLFLOW_BENCH_MAX=100000` limits the sizes.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -17,7 +24,11 @@ use cylflow::pipeline::{Engine, EngineSetup, Outflow};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
 use cylflow::turbulence::Dispersion;
 use cylflow::walls::WallSettings;
-use std::time::Duration;
+use std::time::{Duration, Instant};
+
+/// Steps after which the cloud is put back to its initial state: 10 ms of
+/// simulated time, in which a cylinder starting at rest falls at most 0.5 mm.
+const RESET_STEPS: usize = 100;
 
 fn engine(n: usize) -> Engine {
     let mesh = Mesh::box_mesh([20, 20, 40], [0.0, 0.0, 0.0], [0.2, 0.2, 0.4]).expect("box mesh");
@@ -108,9 +119,27 @@ fn bench(c: &mut Criterion) {
                 .build()
                 .expect("pool");
             let mut e = engine(n);
+            let initial = e.cloud.clone();
+            let mut since_reset = 0;
             group.throughput(Throughput::Elements((4 * n) as u64));
             group.bench_with_input(BenchmarkId::new(format!("{threads}thr"), n), &n, |b, _| {
-                b.iter(|| pool.install(|| e.step(1e-4).expect("step")))
+                b.iter_custom(|iters| {
+                    let mut total = Duration::ZERO;
+                    for _ in 0..iters {
+                        // Back to the lattice every RESET_STEPS steps
+                        // (untimed), so that every size measures the same
+                        // scene (see the module docs).
+                        if since_reset == RESET_STEPS {
+                            e.cloud.clone_from(&initial);
+                            since_reset = 0;
+                        }
+                        since_reset += 1;
+                        let t0 = Instant::now();
+                        pool.install(|| e.step(1e-4).expect("step"));
+                        total += t0.elapsed();
+                    }
+                    total
+                })
             });
             // The engine's own stage timers over all steps of this size
             // (warm-up included): the shares are what to optimise next.
