@@ -343,9 +343,10 @@ impl Engine {
 
     /// Stage 1: element positions from the rigid-body state, then their
     /// cells (walking from the previous cell: elements move less than a cell
-    /// per step). An element just outside (its centroid is inside) takes the
+    /// per step, and most stay in it, which [`Mesh::locate`] answers with its
+    /// inner-box test). An element just outside (its centroid is inside) takes the
     /// centroid's cell; a particle whose centroid left the mesh goes to the
-    /// outflow policy.
+    /// outflow policy. One pass per particle ([`locate_range`]).
     fn locate(&mut self) -> Result<()> {
         let Some(mesh) = self.mesh.as_ref() else {
             // Unbounded analytic gas: positions only.
