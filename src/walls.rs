@@ -134,6 +134,10 @@ pub struct WallSet {
     dims: [usize; 3],
     cell_start: Vec<u32>,
     cell_faces: Vec<u32>,
+    /// Per index cell, the Chebyshev distance (in cells, capped at 255) to
+    /// the nearest cell that lists a face: the broad phase that lets a
+    /// particle far from every wall skip the sweep.
+    clearance: Vec<u8>,
     shapes: Vec<BodyShape>,
 }
 
@@ -255,15 +259,112 @@ impl WallSet {
                 }
             }
         }
+        self.clearance = self.chebyshev_clearance();
+    }
+
+    /// Multi-source breadth-first search over the 26-neighbourhood from the
+    /// non-empty index cells: the exact Chebyshev (max-norm) index distance
+    /// of every cell to the nearest non-empty one, capped at 255.
+    fn chebyshev_clearance(&self) -> Vec<u8> {
+        let [nx, ny, nz] = self.dims;
+        let n = nx * ny * nz;
+        let mut dist = vec![u8::MAX; n];
+        let mut front: Vec<usize> = (0..n)
+            .filter(|&c| self.cell_start[c + 1] > self.cell_start[c])
+            .collect();
+        for &c in &front {
+            dist[c] = 0;
+        }
+        let mut next = Vec::new();
+        let mut d = 0u8;
+        while !front.is_empty() && d < u8::MAX - 1 {
+            d += 1;
+            next.clear();
+            for &c in &front {
+                let (i, j, k) = (c / (ny * nz), (c / nz) % ny, c % nz);
+                for i2 in i.saturating_sub(1)..=(i + 1).min(nx - 1) {
+                    for j2 in j.saturating_sub(1)..=(j + 1).min(ny - 1) {
+                        for k2 in k.saturating_sub(1)..=(k + 1).min(nz - 1) {
+                            let c2 = (i2 * ny + j2) * nz + k2;
+                            if dist[c2] == u8::MAX {
+                                dist[c2] = d;
+                                next.push(c2);
+                            }
+                        }
+                    }
+                }
+            }
+            std::mem::swap(&mut front, &mut next);
+        }
+        dist
+    }
+
+    /// Broad phase: does the sweep of [`Self::earliest_hit`] find no listed
+    /// face for the particle at `x` (velocity `v`, world angular speed
+    /// `spin`, bounding radius `radius`) over the drift `dt`? It computes
+    /// the same index-cell range as the sweep (the centroid path grown by
+    /// `radius (1 + spin dt)`, padded) and answers true when no cell of that
+    /// range lists a face: at once when the whole range is within the empty
+    /// Chebyshev neighbourhood of `x`'s cell (its index distance to the
+    /// range's far corner below the cell's clearance), else cell by cell.
+    /// Then the sweep would consider no face, so skipping it (and the
+    /// rotation matrices it needs) changes nothing.
+    #[inline]
+    fn far_from_faces(&self, radius: f64, x: &Vec3, v: &Vec3, spin: f64, dt: f64) -> bool {
+        if self.faces.is_empty() {
+            return true;
+        }
+        // Padded by 1e-12 relative over the sweep's own reach: `spin` comes
+        // from the body-frame angular velocity, the sweep's from the world
+        // one (equal but for rounding), so this box holds the sweep's box.
+        let reach = radius * (1.0 + spin * dt) * (1.0 + 1e-12) + 2e-12;
+        let c = self.cell_index(x);
+        let at = |i: usize, j: usize, k: usize| (i * self.dims[1] + j) * self.dims[2] + k;
+        let clear = self.clearance[at(c[0], c[1], c[2])] as f64;
+        // Far from every listed cell: the range lies within floor(r/h) + 1
+        // index steps of x's cell (r bounds its extent from x on each axis),
+        // one more step for the rounding of the index computation.
+        // (A truncating cast is the floor here; NaN fails the first test.)
+        let steps = (reach + v.abs().max() * dt) * (1.0 + 1e-12) / self.cell;
+        if steps < 1e9 && clear as i64 > steps as i64 + 2 {
+            return true;
+        }
+        let end = x + v * dt;
+        let lo = x.inf(&end) - Vec3::repeat(reach);
+        let hi = x.sup(&end) + Vec3::repeat(reach);
+        let (a, b) = self.cell_range(&lo, &hi);
+        let m = (0..3)
+            .map(|k| c[k].saturating_sub(a[k]).max(b[k].saturating_sub(c[k])))
+            .max()
+            .unwrap_or(0);
+        if m < clear as usize {
+            return true;
+        }
+        // Near a listed cell: look at every cell of the range (as the sweep would).
+        (a[0]..=b[0])
+            .all(|i| (a[1]..=b[1]).all(|j| (a[2]..=b[2]).all(|k| self.clearance[at(i, j, k)] > 0)))
     }
 
     /// Clamped cell index range of a box.
     fn cell_range(&self, lo: &Vec3, hi: &Vec3) -> ([usize; 3], [usize; 3]) {
-        let idx = |p: &Vec3, k: usize| {
-            let c = ((p[k] - self.lo[k]) / self.cell).floor();
-            c.clamp(0.0, (self.dims[k] - 1) as f64) as usize
-        };
-        ([0, 1, 2].map(|k| idx(lo, k)), [0, 1, 2].map(|k| idx(hi, k)))
+        (self.cell_index(lo), self.cell_index(hi))
+    }
+
+    /// Index cell of a point, clamped to the grid: floor and clamp to
+    /// 0..dims-1 per axis. A truncating cast is the floor of a positive
+    /// number, and NaN goes to 0 as with f64::clamp (the baseline x86-64
+    /// target has no rounding instruction: f64::floor is a library call,
+    /// which made this the main cost of the broad phase).
+    #[inline]
+    fn cell_index(&self, p: &Vec3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            let c = (p[k] - self.lo[k]) / self.cell;
+            if c > 0.0 {
+                c.min((self.dims[k] - 1) as f64) as i64 as usize
+            } else {
+                0
+            }
+        })
     }
 
     /// Apply the wall impacts of the coming drift of length `dt` (see the
@@ -287,11 +388,19 @@ impl WallSet {
             class,
             ..
         } = cloud;
+        // Most particles leave at the broad phase (tens of ns): tasks of at
+        // least 512 keep the rayon overhead below the work.
         vel.par_iter_mut()
             .zip(omega.par_iter_mut())
             .enumerate()
+            .with_min_len(512)
             .map(|(i, (v, w))| {
                 let shape = &this.shapes[class[i] as usize];
+                if this.planes.is_empty()
+                    && this.far_from_faces(shape.bounding_radius(), &pos[i], v, w.norm(), dt)
+                {
+                    return WallStats::default();
+                }
                 this.particle(shape, &pos[i], &q[i], v, w, dt, &law)
             })
             .reduce(WallStats::default, |a, b| WallStats {
@@ -375,6 +484,10 @@ impl WallSet {
             }
         };
         let reach = shape.bounding_radius();
+        // The axis at the sample times, computed once per particle when a
+        // plane first needs them (not once per face and sample: the same
+        // rotations, so the same numbers).
+        let mut sampled: Option<[Vec3; SWEEP_SAMPLES + 1]> = None;
         let mut consider = |n: &Vec3, offset: f64, face: Option<&Face>| {
             // The centroid must be inside (a crossed centroid is not a contact).
             if n.dot(x) >= offset {
@@ -386,25 +499,35 @@ impl WallSet {
             if offset - n.dot(x) - reach - n.dot(v).max(0.0) * dt > 0.0 {
                 return;
             }
-            let gap_at = |t: f64| {
-                let arm = support_arm(shape, &axis_at(t), n);
+            let axes = sampled.get_or_insert_with(|| {
+                std::array::from_fn(|k| {
+                    if k <= samples {
+                        axis_at(dt * k as f64 / samples as f64)
+                    } else {
+                        *axis
+                    }
+                })
+            });
+            let gap_with = |t: f64, a: &Vec3| {
+                let arm = support_arm(shape, a, n);
                 (offset - n.dot(&(x + v * t + arm)), arm)
             };
+            let gap_at = |t: f64| gap_with(t, &axis_at(t));
             // Contact point approaching the wall at sub-time t with arm r?
             let approaching = |arm: &Vec3| n.dot(&(v + w.cross(arm))) > 0.0;
             // First time at which the support point is at or beyond the
             // plane while approaching it: the sign change of the gap inside
             // a sub-interval (linear interpolation, exact without rotation),
             // or a sample time at which the body overlaps the plane.
-            let (gap0, arm0) = gap_at(0.0);
+            let (gap0, arm0) = gap_with(0.0, &axes[0]);
             let mut found = None;
             if gap0 <= 0.0 && approaching(&arm0) {
                 found = Some((0.0, arm0, true));
             } else {
                 let mut prev = (0.0, gap0);
-                for k in 1..=samples {
+                for (k, axis_k) in axes.iter().enumerate().take(samples + 1).skip(1) {
                     let tk = dt * k as f64 / samples as f64;
-                    let (gk, arm_k) = gap_at(tk);
+                    let (gk, arm_k) = gap_with(tk, axis_k);
                     if gk <= 0.0 {
                         if prev.1 > 0.0 {
                             let t = prev.0 + (tk - prev.0) * prev.1 / (prev.1 - gk);
@@ -472,12 +595,24 @@ impl WallSet {
                 return best;
             }
             let (a, b) = self.cell_range(&lo, &hi);
+            let mut seen = [0u32; 32];
+            let mut n_seen = 0;
             for i in a[0]..=b[0] {
                 for j in a[1]..=b[1] {
                     for k in a[2]..=b[2] {
                         let c = (i * self.dims[1] + j) * self.dims[2] + k;
                         let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
                         for &fi in &self.cell_faces[range] {
+                            // A face listed in several of these cells is
+                            // considered once (a repeat finds the same time,
+                            // which never replaces the best hit).
+                            if seen[..n_seen].contains(&fi) {
+                                continue;
+                            }
+                            if n_seen < seen.len() {
+                                seen[n_seen] = fi;
+                                n_seen += 1;
+                            }
                             let f = &self.faces[fi as usize];
                             consider(&f.normal, f.offset, Some(f));
                         }
@@ -545,4 +680,58 @@ fn bbox(vs: &[Vec3]) -> (Vec3, Vec3) {
         hi = hi.sup(v);
     }
     (lo, hi)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::state::{ParticleClass, Quat};
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    /// The broad phase is exact in one direction: whenever it lets a
+    /// particle skip, the full sweep finds no impact. Checked on the
+    /// polygon faces of a box mesh for random states up to 20 m/s and
+    /// 3000 rad/s with dt = 1 ms (sweeps of up to ~2 cm, two cells), many of
+    /// them near walls; both outcomes must occur and the hits must be there.
+    #[test]
+    fn broad_phase_skips_only_particles_the_sweep_would_not_hit() {
+        let mesh = crate::mesh::Mesh::box_mesh([10, 10, 20], [0.0; 3], [0.1, 0.1, 0.2]).unwrap();
+        let set = WallSet::from_faces(mesh.wall_faces().map(|f| WallPolygon {
+            vertices: f.vertices().collect(),
+            centre: f.centre,
+            normal_out: f.normal,
+        }))
+        .unwrap();
+        let shape = BodyShape::of(&ParticleClass {
+            name: "c".into(),
+            length: 0.006,
+            diameter: 0.002,
+            density: 800.0,
+            n_elements: 4,
+        });
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
+        let dt = 1e-3;
+        let (mut skipped, mut swept, mut hits) = (0, 0, 0);
+        for _ in 0..20_000 {
+            let x = Vec3::new(u(0.002, 0.098), u(0.002, 0.098), u(0.002, 0.198));
+            let v = Vec3::new(u(-20.0, 20.0), u(-20.0, 20.0), u(-20.0, 20.0));
+            let w = Vec3::new(u(-3e3, 3e3), u(-3e3, 3e3), u(-3e3, 3e3));
+            let q = Quat::from_scaled_axis(Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0)));
+            let axis = q * Vec3::z();
+            let hit = set.earliest_hit(&shape, &x, &axis, &v, &w, dt);
+            if set.far_from_faces(shape.bounding_radius(), &x, &v, w.norm(), dt) {
+                skipped += 1;
+                assert!(hit.is_none(), "skipped a particle at {x:?} that hits");
+            } else {
+                swept += 1;
+                hits += usize::from(hit.is_some());
+            }
+        }
+        assert!(
+            skipped > 1000 && swept > 1000 && hits > 100,
+            "{skipped} {swept} {hits}"
+        );
+    }
 }
