@@ -76,6 +76,7 @@ fn engine(n: usize) -> Engine {
         outflow: Outflow::Error,
         spreading: false,
         extra_wall_patches: Vec::new(),
+        plates: Vec::new(),
     })
     .unwrap()
 }
