@@ -223,6 +223,34 @@ pub fn build_engine(
         }
         None => (crate::injection::inject(case, &props, mesh.as_ref())?, None),
     };
+    // A particle behind a plate would stay there (the plate is a wall from
+    // either side): the injection must put every body on the particles' side.
+    // (Checked on injection only: a restarted body resting on a plate
+    // touches it to round-off.)
+    let injected = state.is_none();
+    for (name, plate) in props.plates.iter().filter(|_| injected) {
+        let (p, n) = plate.plane();
+        for i in 0..cloud.len() {
+            let c = cloud.class_of(i);
+            let reach = 0.5 * c.length * cloud.axis(i).dot(&n).abs() + 0.5 * c.diameter;
+            let h = (cloud.pos[i] - p).dot(&n);
+            if h < reach {
+                return Err(Error::input(
+                    &file,
+                    format!("plates.{name}"),
+                    format!(
+                        "particle {} at {:?} reaches {:.3e} m behind the plate (point {:?}, \
+                         normal {:?}); expected every particle on the side the normal points to",
+                        cloud.id[i],
+                        cloud.pos[i].as_slice(),
+                        reach - h,
+                        p.as_slice(),
+                        n.as_slice()
+                    ),
+                ));
+            }
+        }
+    }
     let n_cells = mesh.as_ref().map(|m| m.n_cells()).unwrap_or(0);
     let mut cs = coupling.unwrap_or_default();
     cs.c_eps3 = props.coupling.c_eps3;

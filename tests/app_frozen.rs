@@ -93,8 +93,20 @@ fn restart_reproduces_the_uninterrupted_run_bit_for_bit() {
 
 #[test]
 fn bad_input_is_a_clear_error_not_a_panic() {
-    let cases: [(&str, &str, &str); 4] = [
+    let cases: [(&str, &str, &str); 6] = [
         ("seed        7;", "seed        7;\nsubSteps 0;", "subSteps"),
+        (
+            "seed        7;",
+            "seed        7;\nplates { grid { point (0 0 0.01); normal (0 0 0); } }",
+            "plates.grid.normal",
+        ),
+        // The injection box starts at z = 0.02: a plate at 0.05 has
+        // particles behind it.
+        (
+            "seed        7;",
+            "seed        7;\nplates { grid { point (0 0 0.05); normal (0 0 1); } }",
+            "plates.grid",
+        ),
         ("density 800;", "density -800;", "classes.pellet.density"),
         ("dragModel Gidaspow;", "dragModel Magic;", "dragModel"),
         (

@@ -531,6 +531,22 @@ fn fluidized_bed_carries_its_buoyant_weight() {
         (flux / u - 1.0).abs() < 1e-6,
         "inlet flux {flux} m/s, expected {u}"
     );
+    // The plate holds: no sphere through it at the end. A body resting on
+    // a wall under gravity sinks by about g dt^2 per DEM step before the
+    // impulse acts (1e-7 m at dt = 1e-4 s; measured 3.2e-7 m): 1e-6 m.
+    let last = common::written_times(&case)
+        .last()
+        .cloned()
+        .expect("a written time");
+    let state = cylflow::output::checkpoint::path(&case, &last);
+    let (cloud, _) = cylflow::output::checkpoint::read::<cylflow::app::EngineState>(&state)
+        .unwrap_or_else(|e| panic!("{}: {e}", state.display()));
+    assert_eq!(cloud.len(), FREE_N);
+    let lowest = cloud.pos.iter().map(|x| x.z).fold(f64::INFINITY, f64::min);
+    assert!(
+        lowest >= PLATE_Z + 0.5 * FREE_D - 1e-6,
+        "a sphere fell through the plate: lowest centre at z = {lowest}"
+    );
     assert!(
         (dp / w - 1.0).abs() < 0.05,
         "fluidized bed: dp {dp:.2} Pa against the buoyant weight / area {w:.2} Pa (ratio {:.4})",
