@@ -79,7 +79,32 @@ if (coupling.active())
     // that carries the mass flux, exact for the one-dimensional bed. It is
     // the face-momentum idea of OpenFOAM's Euler-Euler solvers
     // (twoPhaseEulerFoam, faceMomentum) taken to the volume flux.
-    U = fvc::reconstruct(phi)/alpha;
+    //
+    // The least squares inv(sum Sf Sf/|Sf|) & sum Sf phi/|Sf| is done cell
+    // by cell here, not with fvc::reconstruct: that inverts its tensor
+    // field with OpenFOAM's test for 1-D/2-D meshes judged on the first
+    // cell alone, which gave a cell of the riser's O-grid U_y = 2090 m/s
+    // where the least squares of its six fluxes is -4.5 m/s. The empty
+    // directions of a 1-D/2-D mesh (no faces, a zero row) get a unit
+    // diagonal, so their component comes out zero.
+    symmTensor emptyD(Zero);
+    const Vector<label>& geomD = mesh.geometricD();
+    if (geomD.x() < 0) { emptyD.xx() = 1; }
+    if (geomD.y() < 0) { emptyD.yy() = 1; }
+    if (geomD.z() < 0) { emptyD.zz() = 1; }
+    const volSymmTensorField::Internal SfSf
+    (
+        fvc::surfaceSum(sqr(mesh.Sf())/mesh.magSf())().internalField()
+    );
+    const volVectorField::Internal SfPhi
+    (
+        fvc::surfaceSum(mesh.Sf()/mesh.magSf()*phi)().internalField()
+    );
+    vectorField& Uc = U.primitiveFieldRef();
+    forAll(Uc, celli)
+    {
+        Uc[celli] = (inv(SfSf[celli] + emptyD) & SfPhi[celli])/alpha[celli];
+    }
 }
 else
 {
