@@ -27,9 +27,11 @@
 //! P_s 1 Pa 0.82 (the bed compacts onto the plate), 3 Pa 0.93, 5 Pa 0.97,
 //! 20 Pa 0.87, 100 Pa 0.60 (the stress, not the gas, then holds the bed on
 //! the plate): what the plate carries is the particle pressure at its face.
-//! The solver side that makes the plateau come out (issue #4, fixed in
-//! cylflowFoam's pEqn.H): the cell velocity from the face fluxes (the cell
-//! form gave alpha U_z = 0.19 m/s in the bottom layer against 0.52) and the
+//! The solver side that makes the plateau come out (issue #4, in
+//! cylflowFoam's pEqn.H): the cell velocity from the face fluxes
+//! (`cellVelocity flux;` in the case's couplingProperties; the default
+//! momentum form gave alpha U_z = 0.19 m/s in the bottom layer against 0.52,
+//! and 0.93 of the weight with everything else as here) and the
 //! harmonic face coefficient of the pressure equation (the linear one lost
 //! most of the first bed half-cell's pressure drop); before them the same
 //! bed gave 0.60 and 0.88 of the weight.

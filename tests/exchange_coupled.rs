@@ -280,11 +280,11 @@ fn periodic_box_drag_decay_file() {
 /// steady momentum balance of the zone is Delta p A = integral of
 /// Ksl/rhoGas (U - Us) dV (kinematic p), so the pressure drop between the
 /// cells just upstream and just downstream of the zone must equal that
-/// integral over the cross-section A. 1% is the tolerance. With the
-/// cell-centred momentum correction U = HbyA - rAU grad p the zone's two
-/// edges, where the drag jumps, gave a first-order error (1.6% on 5 mm
-/// cells, 0.74% on the 2.5 mm cells used here); cylflowFoam now takes the
-/// coupled cell velocity from the face fluxes (pEqn.H), measured 0.026%.
+/// integral over the cross-section A. 1% is the tolerance; what is
+/// left is the first-order error of the cell-centred velocity correction
+/// U = HbyA - rAU grad p (the default `cellVelocity momentum`) at the
+/// zone's two edges, where the drag jumps: 1.6% with 5 mm cells, 0.74% with
+/// the 2.5 mm cells used here (0.026% with `cellVelocity flux`).
 fn drag_zone_pressure_drop(transport: Transport, name: &str, ranks: usize) {
     let run = Run::new("exchange_channel", name, transport, 1, 20.0, ranks);
     let mut solver = run.spawn_solver();

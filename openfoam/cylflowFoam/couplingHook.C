@@ -180,6 +180,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
     s.timeout = 60;
     s.alphaMin = 0;
     s.rhoGas = 1;
+    s.fluxVelocity = false;
 
     IOobject io
     (
@@ -284,6 +285,18 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
             << s.rhoGas << exit(FatalIOError);
     }
 
+    const word cellVelocity
+    (
+        dict.getOrDefault<word>("cellVelocity", "momentum")
+    );
+    if (cellVelocity != "momentum" && cellVelocity != "flux")
+    {
+        FatalIOErrorInFunction(dict)
+            << "entry cellVelocity: expected momentum or flux, got "
+            << cellVelocity << exit(FatalIOError);
+    }
+    s.fluxVelocity = (cellVelocity == "flux");
+
     Info<< "couplingHook: transport " << transport;
     if (s.transport == transportType::shm)
     {
@@ -295,7 +308,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
     }
     Info<< ", interval " << s.interval << ", timeout " << s.timeout
         << " s, alphaMin " << s.alphaMin << ", rhoGas " << s.rhoGas
-        << nl << endl;
+        << ", cellVelocity " << cellVelocity << nl << endl;
 
     return s;
 }

@@ -142,6 +142,9 @@ private:
             scalar timeout;
             scalar alphaMin;
             scalar rhoGas;
+            //- Coupled cell velocity from the face fluxes (true) or
+            //  pisoFoam's momentum correction (false): `cellVelocity`
+            bool fluxVelocity;
         };
 
         const settings settings_;
@@ -332,6 +335,13 @@ public:
         bool active() const
         {
             return settings_.transport != transportType::none;
+        }
+
+        //- Is the coupled cell velocity reconstructed from the face fluxes
+        //  (`cellVelocity flux;`)?
+        bool fluxVelocity() const
+        {
+            return active() && settings_.fluxVelocity;
         }
 
         //- Gas volume fraction

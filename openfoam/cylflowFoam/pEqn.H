@@ -67,8 +67,9 @@ phi = alphaf*phiGas;
 
 #include "alphaContinuityErrs.H"
 
-if (coupling.active())
+if (coupling.fluxVelocity())
 {
+    // `cellVelocity flux;` (couplingProperties; default momentum, below).
     // The cell velocity from the face fluxes: U = reconstruct(alphaf phiGas)
     // / alpha. Where Ksl jumps (the edges of a bed) the cell-centred
     // gradient of the momentum form below averages the bed's steep pressure
@@ -108,7 +109,11 @@ if (coupling.active())
 }
 else
 {
-    // pisoFoam's velocity correction (bitwise identity without particles)
+    // pisoFoam's velocity correction: the default, and the bitwise identity
+    // without particles. The flux form above ran the coupled riser of
+    // foam_case for 460 steps, then k-epsilon diverged (a cell velocity
+    // from fluxes alone is not damped by the momentum equation on the
+    // O-grid's skewed cells), so it is the choice for beds, not the default.
     U = HbyA - rAUalpha*fvc::grad(p);
 }
 U.correctBoundaryConditions();

@@ -149,6 +149,10 @@ struct Entries {
     timeout: Option<f64>,
     alpha_min: Option<f64>,
     rho_gas: Option<f64>,
+    /// The solver's own choice of cell velocity (`momentum` or `flux`,
+    /// checked by cylflowFoam); nothing for the engine to do.
+    #[allow(dead_code)]
+    cell_velocity: Option<String>,
 }
 
 #[cfg(test)]
