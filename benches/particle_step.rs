@@ -15,15 +15,10 @@
 //! `cargo bench --bench particle_step`; `CYLFLOW_BENCH_MAX=100000` limits the sizes.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
-use cylflow::coupling::{CouplingSettings, Deposit};
-use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
+use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
-use cylflow::physics::ForceSettings;
-use cylflow::pipeline::{Engine, EngineSetup, Outflow};
+use cylflow::pipeline::{Engine, EngineSetup};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
-use cylflow::turbulence::Dispersion;
-use cylflow::walls::WallSettings;
 use std::time::{Duration, Instant};
 
 /// Steps after which the cloud is put back to its initial state: 10 ms of
@@ -74,31 +69,16 @@ fn engine(n: usize) -> Engine {
         0.0,
         1.5e-5,
     ));
-    let n_cells = mesh.n_cells();
-    Engine::new(EngineSetup {
-        cloud,
-        mesh: Some(mesh),
-        gas,
-        gas_props: GasProperties { rho, nu: 1.5e-5 },
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        seed: 1,
-        interpolation: Interpolation::Cell,
-        force_settings: ForceSettings::default(),
-        wall_settings: WallSettings::default(),
-        dispersion: Dispersion::from_name("none", "bench".as_ref(), "model").expect("none"),
-        collisions: CollisionStage::new(
-            CollisionSettings {
-                collision_model: CollisionModel::None,
-                ..Default::default()
-            },
-            n_cells,
-        ),
-        deposit: Deposit::new(CouplingSettings::default()).expect("deposit"),
-        outflow: Outflow::Error,
-        spreading: false,
-        extra_wall_patches: Vec::new(),
-        plates: Vec::new(),
-    })
+    Engine::new(
+        EngineSetup::frozen(
+            cloud,
+            mesh,
+            gas,
+            GasProperties { rho, nu: 1.5e-5 },
+            Vec3::new(0.0, 0.0, -9.81),
+        )
+        .expect("setup"),
+    )
     .expect("engine")
 }
 

@@ -219,6 +219,47 @@ pub struct EngineSetup {
     pub plates: Vec<(Vec3, Vec3)>,
 }
 
+impl EngineSetup {
+    /// A frozen-gas scene with the stages' plain defaults: seed 1, the cell
+    /// value of the gas, the default forces and walls, no dispersion, no
+    /// collisions, the default deposit, `Outflow::Error`, no spreading, no
+    /// extra wall patches or plates. Benchmarks and tests change what they
+    /// study with struct update syntax.
+    pub fn frozen(
+        cloud: Cloud,
+        mesh: Mesh,
+        gas: GasSource,
+        gas_props: GasProperties,
+        gravity: Vec3,
+    ) -> Result<Self> {
+        let n_cells = mesh.n_cells();
+        Ok(EngineSetup {
+            cloud,
+            mesh: Some(mesh),
+            gas,
+            gas_props,
+            gravity,
+            seed: 1,
+            interpolation: Interpolation::Cell,
+            force_settings: ForceSettings::default(),
+            wall_settings: WallSettings::default(),
+            dispersion: Dispersion::None(Default::default()),
+            collisions: CollisionStage::new(
+                crate::collide::CollisionSettings {
+                    collision_model: crate::collide::CollisionModel::None,
+                    ..Default::default()
+                },
+                n_cells,
+            ),
+            deposit: Deposit::new(crate::coupling::CouplingSettings::default())?,
+            outflow: Outflow::Error,
+            spreading: false,
+            extra_wall_patches: Vec::new(),
+            plates: Vec::new(),
+        })
+    }
+}
+
 impl Engine {
     pub fn new(s: EngineSetup) -> Result<Self> {
         let walls = match &s.mesh {

@@ -12,16 +12,11 @@
 //! run reaches rest in 0.4 s of simulated time; at rest the drag vanishes, so
 //! the gas viscosity does not enter the final state.
 
-use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
-use cylflow::coupling::{CouplingSettings, Deposit};
-use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
+use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
-use cylflow::physics::ForceSettings;
 use cylflow::physics::solids_stress::{HarrisCrighton, SolidsStress, SolidsStressModel};
-use cylflow::pipeline::{Engine, EngineSetup, Outflow};
+use cylflow::pipeline::{Engine, EngineSetup};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
-use cylflow::turbulence::Dispersion;
-use cylflow::walls::WallSettings;
 
 const D: f64 = 0.001;
 const RHO_P: f64 = 1000.0;
@@ -88,30 +83,16 @@ fn poured(with_stress: bool) -> (Engine, ParticleClass) {
     ));
     let model = MODEL;
     let stress = SolidsStress::new(SolidsStressModel::HarrisCrighton(model), &mesh);
-    let mut engine = Engine::new(EngineSetup {
-        cloud,
-        mesh: Some(mesh),
-        gas,
-        gas_props: GasProperties { rho: RHO_G, nu },
-        gravity: Vec3::new(0.0, 0.0, -G),
-        seed: 1,
-        interpolation: Interpolation::Cell,
-        force_settings: ForceSettings::default(),
-        wall_settings: WallSettings::default(),
-        dispersion: Dispersion::from_name("none", "test".as_ref(), "model").unwrap(),
-        collisions: CollisionStage::new(
-            CollisionSettings {
-                collision_model: CollisionModel::None,
-                ..Default::default()
-            },
-            n_cells,
-        ),
-        deposit: Deposit::new(CouplingSettings::default()).unwrap(),
-        outflow: Outflow::Error,
-        spreading: false,
-        extra_wall_patches: Vec::new(),
-        plates: Vec::new(),
-    })
+    let mut engine = Engine::new(
+        EngineSetup::frozen(
+            cloud,
+            mesh,
+            gas,
+            GasProperties { rho: RHO_G, nu },
+            Vec3::new(0.0, 0.0, -G),
+        )
+        .unwrap(),
+    )
     .unwrap();
     if with_stress {
         engine.solids_stress = Some(stress);

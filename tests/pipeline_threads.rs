@@ -3,15 +3,10 @@
 //! brute-force ones: cylinders thrown about a closed box of wall faces fast
 //! enough to change cells and hit walls every few steps.
 
-use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
-use cylflow::coupling::{CouplingSettings, Deposit};
-use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
+use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
-use cylflow::physics::ForceSettings;
-use cylflow::pipeline::{Engine, EngineSetup, Outflow};
+use cylflow::pipeline::{Engine, EngineSetup};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
-use cylflow::turbulence::Dispersion;
-use cylflow::walls::WallSettings;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
@@ -54,30 +49,16 @@ fn engine(n: usize) -> Engine {
             1.0 - 0.01 * (c % 7) as f64
         };
     }
-    Engine::new(EngineSetup {
-        cloud,
-        mesh: Some(mesh),
-        gas: GasSource::Cells(gas),
-        gas_props: GasProperties { rho, nu: 1.5e-5 },
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        seed: 1,
-        interpolation: Interpolation::Cell,
-        force_settings: ForceSettings::default(),
-        wall_settings: WallSettings::default(),
-        dispersion: Dispersion::from_name("none", "test".as_ref(), "model").unwrap(),
-        collisions: CollisionStage::new(
-            CollisionSettings {
-                collision_model: CollisionModel::None,
-                ..Default::default()
-            },
-            n_cells,
-        ),
-        deposit: Deposit::new(CouplingSettings::default()).unwrap(),
-        outflow: Outflow::Error,
-        spreading: false,
-        extra_wall_patches: Vec::new(),
-        plates: Vec::new(),
-    })
+    Engine::new(
+        EngineSetup::frozen(
+            cloud,
+            mesh,
+            GasSource::Cells(gas),
+            GasProperties { rho, nu: 1.5e-5 },
+            Vec3::new(0.0, 0.0, -9.81),
+        )
+        .unwrap(),
+    )
     .unwrap()
 }
 
