@@ -151,19 +151,25 @@ fn one_element_sphere_schiller_naumann() {
         ..Default::default()
     };
     let mut c = cloud_with(l, d, rho_p, 1, quat_from_euler(0.2, 0.7, 0.1));
-    let hist = settle(
-        &mut c,
-        &settings,
-        GasSample::at_rest(RHO_G, MU, Vec3::new(0.0, 0.0, -G)),
-        u_t / G / 20.0,
-        800,
-    );
-    let err = -hist.last().unwrap() / u_t - 1.0;
+    let err = settled_error(&mut c, &settings, u_t);
     println!(
         "Schiller-Naumann sphere: rel. error {err:.2e}, Re = {:.0}",
         RHO_G * d_v * u_t / MU
     );
     assert!(err.abs() < 0.01);
+}
+
+/// Relative error of the settling speed after 800 steps of u_t / (20 g) in
+/// gas at rest (40 relaxation times: transient e^-40) against `u_t`.
+fn settled_error(c: &mut Cloud, settings: &ForceSettings, u_t: f64) -> f64 {
+    let hist = settle(
+        c,
+        settings,
+        GasSample::at_rest(RHO_G, MU, Vec3::new(0.0, 0.0, -G)),
+        u_t / G / 20.0,
+        800,
+    );
+    -hist.last().unwrap() / u_t - 1.0
 }
 
 /// A true sphere class (`length == 0`, one element, volume pi d^3/6) with
@@ -187,14 +193,7 @@ fn true_sphere_schiller_naumann() {
     let mut c = cloud_with(0.0, d, rho_p, 1, quat_from_euler(0.2, 0.7, 0.1));
     assert!(c.classes[0].is_sphere());
     assert!((c.classes[0].mass() / (rho_p * vol) - 1.0).abs() < 1e-14);
-    let hist = settle(
-        &mut c,
-        &settings,
-        GasSample::at_rest(RHO_G, MU, Vec3::new(0.0, 0.0, -G)),
-        u_t / G / 20.0,
-        800,
-    );
-    let err = -hist.last().unwrap() / u_t - 1.0;
+    let err = settled_error(&mut c, &settings, u_t);
     println!("true sphere: terminal {u_t:.5} m/s, rel. error {err:.2e}");
     assert!(err.abs() < 0.01, "{err}");
     assert!(c.vel[0].xy().norm() < 1e-9 * u_t);
