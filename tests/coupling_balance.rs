@@ -158,6 +158,29 @@ fn case(seed: u64, drift: Vec3, noise: f64) -> Case {
     }
 }
 
+impl Case {
+    /// The deposit's element input, as the engine hands it over.
+    fn elements(&self) -> ElementData<'_> {
+        ElementData {
+            cell: &self.cloud.elem_cell,
+            volume: &self.vol_e,
+            beta: &self.beta,
+            drag: &self.drag,
+            fluct: &self.fluct,
+        }
+    }
+    /// The gas cells the deposit reads (turbulent).
+    fn gas(&self) -> GasCells<'_> {
+        GasCells {
+            volume: &self.cell_vol,
+            u: &self.u,
+            k: &self.k,
+            epsilon: &self.eps,
+            turbulent: true,
+        }
+    }
+}
+
 /// Owned import block.
 struct Out(Vec<f64>, usize);
 impl Out {
@@ -197,24 +220,7 @@ fn run(cs: &Case, settings: CouplingSettings) -> (Out, cylflow::coupling::Deposi
     let mut dep = Deposit::new(settings).unwrap();
     let mut out = Out::new(cs.cell_vol.len());
     let stats = dep
-        .run(
-            &ElementData {
-                cell: &cs.cloud.elem_cell,
-                volume: &cs.vol_e,
-                beta: &cs.beta,
-                drag: &cs.drag,
-                fluct: &cs.fluct,
-            },
-            &GasCells {
-                volume: &cs.cell_vol,
-                u: &cs.u,
-                k: &cs.k,
-                epsilon: &cs.eps,
-                turbulent: true,
-            },
-            Some(&cs.nb),
-            &mut out.fields(),
-        )
+        .run(&cs.elements(), &cs.gas(), Some(&cs.nb), &mut out.fields())
         .unwrap();
     (out, stats)
 }
@@ -461,18 +467,9 @@ fn bad_inputs_are_errors() {
         .run(
             &ElementData {
                 cell: &cells,
-                volume: &cs.vol_e,
-                beta: &cs.beta,
-                drag: &cs.drag,
-                fluct: &cs.fluct,
+                ..cs.elements()
             },
-            &GasCells {
-                volume: &cs.cell_vol,
-                u: &cs.u,
-                k: &cs.k,
-                epsilon: &cs.eps,
-                turbulent: true,
-            },
+            &cs.gas(),
             None,
             &mut out.fields(),
         )
@@ -481,19 +478,10 @@ fn bad_inputs_are_errors() {
     let e = dep
         .run(
             &ElementData {
-                cell: &cs.cloud.elem_cell,
                 volume: &cs.vol_e[1..],
-                beta: &cs.beta,
-                drag: &cs.drag,
-                fluct: &cs.fluct,
+                ..cs.elements()
             },
-            &GasCells {
-                volume: &cs.cell_vol,
-                u: &cs.u,
-                k: &cs.k,
-                epsilon: &cs.eps,
-                turbulent: true,
-            },
+            &cs.gas(),
             None,
             &mut out.fields(),
         )
@@ -510,24 +498,7 @@ fn bad_inputs_are_errors() {
     // Spreading without a neighbour list.
     let mut dep = Deposit::new(settings(Some(Spreading::default()))).unwrap();
     let e = dep
-        .run(
-            &ElementData {
-                cell: &cs.cloud.elem_cell,
-                volume: &cs.vol_e,
-                beta: &cs.beta,
-                drag: &cs.drag,
-                fluct: &cs.fluct,
-            },
-            &GasCells {
-                volume: &cs.cell_vol,
-                u: &cs.u,
-                k: &cs.k,
-                epsilon: &cs.eps,
-                turbulent: true,
-            },
-            None,
-            &mut out.fields(),
-        )
+        .run(&cs.elements(), &cs.gas(), None, &mut out.fields())
         .unwrap_err();
     assert!(e.to_string().contains("neighbour"), "{e}");
 }
