@@ -116,6 +116,19 @@ fn column_with(
     case
 }
 
+/// cylflowFoam started by the test on `channel`, its output in `log_path`
+/// (the engine attaches to it).
+fn spawn_solver(case: &Path, channel: &str, log_path: &Path) -> Child {
+    let log = std::fs::File::create(log_path).expect("create log");
+    foam_command("cylflowFoam", case)
+        .env("CYLFLOW_CHANNEL", channel)
+        .stdin(Stdio::null())
+        .stdout(log.try_clone().expect("clone log"))
+        .stderr(log)
+        .spawn()
+        .expect("start cylflowFoam")
+}
+
 /// `cylflow ARGS...` in `case` with the environment OpenFOAM needs.
 fn cylflow(case: &Path, args: &[&str]) -> Command {
     let mut cmd = foam_command(env!("CARGO_BIN_EXE_cylflow"), case);
@@ -405,14 +418,7 @@ fn momentum_balance_through_the_real_exchange() {
     let case = column("coupled-momentum", "0.008", 1, true);
     let channel = format!("cylflow-test-momentum-{}", std::process::id());
     let log_path = case.join("log.cylflowFoam");
-    let log = std::fs::File::create(&log_path).expect("create log");
-    let mut solver = foam_command("cylflowFoam", &case)
-        .env("CYLFLOW_CHANNEL", &channel)
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().expect("clone log"))
-        .stderr(log)
-        .spawn()
-        .expect("start cylflowFoam");
+    let mut solver = spawn_solver(&case, &channel, &log_path);
 
     let mut settings = CouplingSettings::read(&case).expect("couplingProperties");
     settings.channel = channel.clone();
@@ -730,14 +736,7 @@ fn killed_engine_stops_the_solver() {
     let case = column("coupled-kill-engine", "1", FAULT_WRITE_INTERVAL, true);
     let channel = format!("cylflow-test-kill-engine-{}", std::process::id());
     let log_path = case.join("log.cylflowFoam");
-    let log = std::fs::File::create(&log_path).expect("create log");
-    let mut solver = foam_command("cylflowFoam", &case)
-        .env("CYLFLOW_CHANNEL", &channel)
-        .stdin(Stdio::null())
-        .stdout(log.try_clone().expect("clone log"))
-        .stderr(log)
-        .spawn()
-        .expect("start cylflowFoam");
+    let mut solver = spawn_solver(&case, &channel, &log_path);
     let case_arg = case.display().to_string();
     let mut engine = cylflow(&case, &["run", &case_arg, "--attach", "--no-progress"])
         .env("CYLFLOW_CHANNEL", &channel)
