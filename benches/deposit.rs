@@ -96,21 +96,7 @@ fn bench(c: &mut Criterion) {
             .unwrap();
             group.bench_with_input(BenchmarkId::new(label, n), &n, |b, _| {
                 b.iter(|| {
-                    let (alpha, rest) = out.split_at_mut(nc);
-                    let (ksl, rest) = rest.split_at_mut(nc);
-                    let (us, rest) = rest.split_at_mut(3 * nc);
-                    let (k_su, rest) = rest.split_at_mut(nc);
-                    let (k_sp, rest) = rest.split_at_mut(nc);
-                    let (eps_su, eps_sp) = rest.split_at_mut(nc);
-                    let mut f = CellFields {
-                        alpha,
-                        ksl,
-                        us,
-                        k_su,
-                        k_sp,
-                        eps_su,
-                        eps_sp,
-                    };
+                    let mut f = CellFields::from_import_block(&mut out, nc).unwrap();
                     dep.run(
                         &ElementData {
                             cell: &cs.cell,

@@ -188,22 +188,7 @@ impl Out {
         Out(vec![f64::NAN; 9 * n], n)
     }
     fn fields(&mut self) -> CellFields<'_> {
-        let n = self.1;
-        let (alpha, r) = self.0.split_at_mut(n);
-        let (ksl, r) = r.split_at_mut(n);
-        let (us, r) = r.split_at_mut(3 * n);
-        let (k_su, r) = r.split_at_mut(n);
-        let (k_sp, r) = r.split_at_mut(n);
-        let (eps_su, eps_sp) = r.split_at_mut(n);
-        CellFields {
-            alpha,
-            ksl,
-            us,
-            k_su,
-            k_sp,
-            eps_su,
-            eps_sp,
-        }
+        CellFields::from_import_block(&mut self.0, self.1).unwrap()
     }
     fn alpha(&self) -> &[f64] {
         &self.0[..self.1]
