@@ -534,11 +534,7 @@ fn terminal_velocity(
 ) -> (f64, f64) {
     use crate::physics::drag::{ClassConstants, GasState, resistance};
     let cc = ClassConstants::new(c);
-    let state = GasState {
-        alpha: 1.0,
-        rho,
-        mu,
-    };
+    let state = GasState::new(1.0, rho, mu);
     let weight = (c.mass() - rho * c.volume()) * g;
     let k_of = |v: f64| {
         let r = resistance(forces.drag_model, &cc, &state, v);

@@ -232,6 +232,52 @@ pub fn gather(
     }
 }
 
+/// The gas at the elements read straight from the cell fields, for the
+/// force stage ([`crate::physics::compute_forces_at`]): the same sample the
+/// gather stage would store for element `e` (its cell's fields, the velocity
+/// interpolated with the cell gradient when `centres` is given, plus the
+/// element's turbulent fluctuation when `fluct` is given), built in
+/// registers instead of written to and read back from an array.
+#[derive(Clone, Copy)]
+pub struct CellGas<'a> {
+    pub fields: &'a CellFields,
+    pub rho: f64,
+    /// Cell centres, for [`Interpolation::Linear`]; None for cell values.
+    pub centres: Option<&'a [Vec3]>,
+    /// Per-element velocity fluctuation (turbulent dispersion), if any.
+    pub fluct: Option<&'a [Vec3]>,
+    /// Number of elements.
+    pub n: usize,
+}
+
+impl crate::physics::GasAt for CellGas<'_> {
+    fn len(&self) -> usize {
+        self.n
+    }
+
+    #[inline]
+    fn at(&self, e: usize, elem_cell: &[u32], elem_pos: &[Vec3]) -> GasSample {
+        let f = self.fields;
+        let c = elem_cell[e] as usize;
+        let mut u = f.u[c];
+        if let Some(cc) = self.centres {
+            u += f.grad_u[c] * (elem_pos[e] - cc[c]);
+        }
+        if let Some(fl) = self.fluct {
+            u += fl[e];
+        }
+        GasSample {
+            u,
+            alpha: f.alpha[c],
+            rho: self.rho,
+            mu: self.rho * f.nu[c],
+            grad_p: f.grad_p[c],
+            k: f.k[c],
+            epsilon: f.epsilon[c],
+        }
+    }
+}
+
 /// Reads frozen gas fields U, p (for its gradient), k and epsilon from an
 /// OpenFOAM time directory of the case. Missing k/epsilon mean laminar (0).
 pub fn read_time_directory(

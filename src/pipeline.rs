@@ -18,9 +18,9 @@
 use crate::collide::{CollisionStage, CollisionStats};
 use crate::coupling::{CellFields, CellNeighbours, Deposit, DepositStats, ElementData, GasCells};
 use crate::error::{Error, Result};
-use crate::gas::{GasProperties, GasSource, Interpolation};
+use crate::gas::{CellGas, GasProperties, GasSource, Interpolation};
 use crate::mesh::Mesh;
-use crate::physics::{ForceSettings, ForceWorkspace, GasSample};
+use crate::physics::{ForceSettings, ForceWorkspace, GasAt, GasSample};
 use crate::rng::{Purpose, stream};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
@@ -366,7 +366,14 @@ impl Engine {
             self.gas_props.rho * self.gas_props.nu,
             self.gravity,
         );
-        self.samples.resize(ne, rest);
+        // Stored samples only for an analytic gas (cell fields are read by
+        // the force stage directly, see [`CellGas`]).
+        let stored = if matches!(self.gas, GasSource::Analytic(_)) {
+            ne
+        } else {
+            0
+        };
+        self.samples.resize(stored, rest);
         self.elem_fluct.resize(ne, Vec3::zeros());
         self.seen_k.resize(n, 0.0);
         self.seen_eps.resize(n, 0.0);
@@ -382,16 +389,7 @@ impl Engine {
     pub fn step(&mut self, dt: f64) -> Result<()> {
         stage!(self.times.locate, self.locate())?;
         stage!(self.times.gather, self.gather(dt))?;
-        stage!(
-            self.times.forces,
-            crate::physics::compute_forces(
-                &mut self.cloud,
-                &self.samples,
-                &self.force_settings,
-                self.gravity,
-                &mut self.forces,
-            )
-        )?;
+        stage!(self.times.forces, self.forces())?;
         if let (Some(ss), Some(mesh)) = (self.solids_stress.as_mut(), self.mesh.as_ref()) {
             stage!(
                 self.times.forces,
@@ -541,17 +539,39 @@ impl Engine {
         Ok(())
     }
 
-    /// Stage 2: the gas at every element, plus the turbulent fluctuation of
-    /// its particle (one eddy per cylinder, see [`crate::turbulence`]).
+    /// The gas at element `e` without the turbulent fluctuation (the
+    /// analytic gas's stored sample has it once the gather stage ran).
+    fn element_gas(&self, e: usize) -> GasSample {
+        match &self.gas {
+            GasSource::Cells(f) => cell_gas(
+                f,
+                self.gas_props.rho,
+                self.interpolation,
+                self.mesh.as_ref(),
+                None,
+                self.cloud.n_elements_total(),
+            )
+            .at(e, &self.cloud.elem_cell, &self.cloud.elem_pos),
+            GasSource::Analytic(_) => self.samples[e],
+        }
+    }
+
+    /// Stage 2: the gas every element sees. Cell fields are read by the
+    /// force stage itself ([`CellGas`]); an analytic gas is sampled here into
+    /// one [`GasSample`] per element. Plus the turbulent fluctuation of each
+    /// particle (one eddy per cylinder, see [`crate::turbulence`]).
     fn gather(&mut self, dt: f64) -> Result<()> {
-        crate::gas::gather(
-            &self.cloud,
-            &self.gas,
-            self.gas_props,
-            self.mesh.as_ref(),
-            self.interpolation,
-            &mut self.samples,
-        );
+        let analytic = matches!(self.gas, GasSource::Analytic(_));
+        if analytic {
+            crate::gas::gather(
+                &self.cloud,
+                &self.gas,
+                self.gas_props,
+                self.mesh.as_ref(),
+                self.interpolation,
+                &mut self.samples,
+            );
+        }
         if matches!(self.dispersion, Dispersion::None(_)) {
             return Ok(());
         }
@@ -562,9 +582,10 @@ impl Engine {
             let n = r.len() as f64;
             let (mut k, mut eps, mut u) = (0.0, 0.0, Vec3::zeros());
             for e in r {
-                k += self.samples[e].k;
-                eps += self.samples[e].epsilon;
-                u += self.samples[e].u;
+                let g = self.element_gas(e);
+                k += g.k;
+                eps += g.epsilon;
+                u += g.u;
             }
             self.seen_k[i] = k / n;
             self.seen_eps[i] = eps / n;
@@ -590,10 +611,44 @@ impl Engine {
             self.dispersion.fluctuations(),
             &mut self.elem_fluct,
         )?;
-        for (s, f) in self.samples.iter_mut().zip(&self.elem_fluct) {
-            s.u += f;
+        if analytic {
+            for (s, f) in self.samples.iter_mut().zip(&self.elem_fluct) {
+                s.u += f;
+            }
         }
         Ok(())
+    }
+
+    /// Stage 3: element forces, their sums and the drag linearisation
+    /// ([`crate::physics`]).
+    fn forces(&mut self) -> Result<()> {
+        match &self.gas {
+            GasSource::Cells(f) => {
+                let turbulent = !matches!(self.dispersion, Dispersion::None(_));
+                let gas = cell_gas(
+                    f,
+                    self.gas_props.rho,
+                    self.interpolation,
+                    self.mesh.as_ref(),
+                    turbulent.then_some(&self.elem_fluct[..]),
+                    self.cloud.n_elements_total(),
+                );
+                crate::physics::compute_forces_at(
+                    &mut self.cloud,
+                    &gas,
+                    &self.force_settings,
+                    self.gravity,
+                    &mut self.forces,
+                )
+            }
+            GasSource::Analytic(_) => crate::physics::compute_forces(
+                &mut self.cloud,
+                &self.samples,
+                &self.force_settings,
+                self.gravity,
+                &mut self.forces,
+            ),
+        }
     }
 
     /// Stage 7: the import block for the gas solver from the element forces
@@ -609,7 +664,8 @@ impl Engine {
         let start = Instant::now();
         // The drag alone: elem_force minus the pressure (or buoyancy) part,
         // which the gas carries itself through -alpha grad p in Eq. 2.
-        for (e, s) in self.samples.iter().enumerate() {
+        for e in 0..self.elem_drag.len() {
+            let s = self.element_gas(e);
             let v = self.elem_volume[e];
             let pressure = if self.force_settings.pressure_gradient {
                 -v * s.grad_p
@@ -649,6 +705,29 @@ impl Engine {
             f.alpha.clear();
             f.alpha.extend_from_slice(alpha);
         }
+    }
+}
+
+/// The cell-field view of the gas for the force stage and the per-element
+/// reads of the other stages, with the element fluctuations `fluct` if any.
+fn cell_gas<'a>(
+    f: &'a crate::gas::CellFields,
+    rho: f64,
+    interpolation: Interpolation,
+    mesh: Option<&'a Mesh>,
+    fluct: Option<&'a [Vec3]>,
+    n: usize,
+) -> CellGas<'a> {
+    let centres = match (interpolation, mesh) {
+        (Interpolation::Linear, Some(m)) => Some(m.cell_centres()),
+        _ => None,
+    };
+    CellGas {
+        fields: f,
+        rho,
+        centres,
+        fluct,
+        n,
     }
 }
 

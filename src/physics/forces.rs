@@ -9,6 +9,8 @@ use super::{ElementBeta, ElementDrag, ForceSettings, ForceWorkspace, GasSample, 
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
 
+const THIRD: f64 = 1.0 / 3.0;
+
 /// Particles per sequential leaf of the parallel split.
 const LEAF: usize = 256;
 
@@ -23,6 +25,20 @@ const LEAF: usize = 256;
 pub fn compute_forces(
     cloud: &mut Cloud,
     gas: &[GasSample],
+    settings: &ForceSettings,
+    gravity: Vec3,
+    ws: &mut ForceWorkspace,
+) -> Result<()> {
+    compute_forces_at(cloud, &gas, settings, gravity, ws)
+}
+
+/// [`compute_forces`] with the gas read element by element through `gas`
+/// (for instance straight from the cell fields, [`crate::gas::CellGas`], so
+/// that no per-element copy of the gas is written and read back: that copy
+/// was 88 bytes per element and step, the largest memory stream of the step).
+pub fn compute_forces_at<G: GasAt>(
+    cloud: &mut Cloud,
+    gas: &G,
     settings: &ForceSettings,
     gravity: Vec3,
     ws: &mut ForceWorkspace,
@@ -45,6 +61,8 @@ pub fn compute_forces(
         omega,
         elem_start,
         elem_force,
+        elem_cell,
+        elem_pos,
         force,
         torque,
         ..
@@ -56,6 +74,8 @@ pub fn compute_forces(
         q,
         omega,
         elem_start,
+        elem_cell,
+        elem_pos,
         gas,
         cc: &ws.class_constants,
         settings,
@@ -94,14 +114,38 @@ pub(crate) fn check_lengths(c: &Cloud) -> Result<()> {
     Ok(())
 }
 
-struct Ctx<'a> {
+/// The gas at the elements, as the force stage reads it: element `e`
+/// (global index) with its cell `elem_cell[e]` and position `elem_pos[e]`.
+pub trait GasAt: Sync {
+    /// Number of elements served.
+    fn len(&self) -> usize;
+    fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    fn at(&self, e: usize, elem_cell: &[u32], elem_pos: &[Vec3]) -> GasSample;
+}
+
+/// One stored sample per element (tests, analytic gas).
+impl GasAt for &[GasSample] {
+    fn len(&self) -> usize {
+        <[GasSample]>::len(self)
+    }
+    #[inline]
+    fn at(&self, e: usize, _: &[u32], _: &[Vec3]) -> GasSample {
+        self[e]
+    }
+}
+
+struct Ctx<'a, G> {
     id: &'a [u64],
     class: &'a [u32],
     vel: &'a [Vec3],
     q: &'a [Quat],
     omega: &'a [Vec3],
     elem_start: &'a [u32],
-    gas: &'a [GasSample],
+    elem_cell: &'a [u32],
+    elem_pos: &'a [Vec3],
+    gas: &'a G,
     cc: &'a [ClassConstants],
     settings: &'a ForceSettings,
     gravity: Vec3,
@@ -123,7 +167,7 @@ fn layout_error(i: usize) -> Error {
     ))
 }
 
-fn run(ctx: &Ctx, out: Out) -> Result<()> {
+fn run<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     let n = out.force.len();
     if n <= LEAF {
         return leaf(ctx, out);
@@ -170,7 +214,7 @@ fn run(ctx: &Ctx, out: Out) -> Result<()> {
     ra.and(rb)
 }
 
-fn leaf(ctx: &Ctx, out: Out) -> Result<()> {
+fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     for k in 0..out.force.len() {
         let i = out.first + k;
         let cc = ctx
@@ -183,14 +227,14 @@ fn leaf(ctx: &Ctx, out: Out) -> Result<()> {
             .ok_or_else(|| layout_error(i))?;
         let range = e0..e0 + n;
         let g0 = out.elem_first + e0;
-        let (Some(ef), Some(eb), Some(gas)) = (
+        let (Some(ef), Some(eb), true) = (
             out.elem_force.get_mut(range.clone()),
             out.elem_beta.get_mut(range),
-            ctx.gas.get(g0..g0 + n),
+            g0 + n <= ctx.gas.len(),
         ) else {
             return Err(layout_error(i));
         };
-        let r = particle(ctx, cc, i, gas, ef, eb)?;
+        let r = particle(ctx, cc, i, g0, ef, eb)?;
         out.force[k] = r.0;
         out.torque[k] = r.1;
         out.lin[k] = r.2;
@@ -200,11 +244,11 @@ fn leaf(ctx: &Ctx, out: Out) -> Result<()> {
 
 /// One particle: returns (force, torque, linearisation).
 #[inline]
-fn particle(
-    ctx: &Ctx,
+fn particle<G: GasAt>(
+    ctx: &Ctx<G>,
     cc: &ClassConstants,
     i: usize,
-    gas: &[GasSample],
+    g0: usize,
     elem_force: &mut [Vec3],
     elem_beta: &mut [ElementBeta],
 ) -> Result<(Vec3, Vec3, Linearisation)> {
@@ -224,12 +268,8 @@ fn particle(
     let (mut b_par, mut b_perp, mut c_t) = (0.0, 0.0, 0.0);
     let mut sum_su = Vec3::zeros();
     let mut ratio = 0.0;
-    for (j, ((g, fe), be)) in gas
-        .iter()
-        .zip(elem_force.iter_mut())
-        .zip(elem_beta.iter_mut())
-        .enumerate()
-    {
+    for (j, (fe, be)) in elem_force.iter_mut().zip(elem_beta.iter_mut()).enumerate() {
+        let g = &ctx.gas.at(g0 + j, ctx.elem_cell, ctx.elem_pos);
         if !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0) {
             return Err(Error::Runtime(format!(
                 "particle {} element {j}: gas sample alpha = {}, rho = {}, mu = {}; \
@@ -241,15 +281,11 @@ fn particle(
         let rj = sj * a;
         let w = g.u - (v + om.cross(&rj));
         let wn = w.norm();
-        let state = GasState {
-            alpha: g.alpha,
-            rho: g.rho,
-            mu: g.mu,
-        };
+        let state = GasState::new(g.alpha, g.rho, g.mu);
         let res = drag::resistance(s.drag_model, cc, &state, wn);
         let (mut kp, mut kt) = (res.par * inv_n, res.perp * inv_n);
         if iso {
-            let m = (kp + 2.0 * kt) / 3.0;
+            let m = (kp + 2.0 * kt) * THIRD;
             kp = m;
             kt = m;
         }
@@ -264,7 +300,8 @@ fn particle(
         };
         *fe = f_gas;
         let eff = if wn > 0.0 {
-            f_drag.dot(&w) / (wn * wn)
+            // f_drag . w / |w|^2, expanded (kt w + (kp - kt) wa a) . w.
+            kt + (kp - kt) * (wa * wa) / (wn * wn)
         } else {
             (kp + 2.0 * kt) / 3.0
         };

@@ -60,7 +60,7 @@ pub mod solids_stress;
 
 pub use drag::DragModelName;
 pub use elements::DEFAULT_ELEMENTS;
-pub use forces::compute_forces;
+pub use forces::{GasAt, compute_forces, compute_forces_at};
 
 /// Check that all per-particle arrays of `cloud` have the same length.
 pub fn check_cloud(cloud: &Cloud) -> Result<()> {

@@ -18,7 +18,7 @@ use std::f64::consts::{LN_10, PI};
 #[inline]
 pub fn beta(d: f64, gas: &GasState, w: f64) -> (f64, f64) {
     let a = gas.alpha;
-    let re = gas.rho * a * d * w / gas.mu;
+    let re = a * d * w * gas.inv_nu;
     // C_D |u_r| = (0.63 sqrt|u_r| + 4.8 sqrt(mu/(rho alpha d)))^2: finite at u_r = 0.
     let sw = w.sqrt();
     let s0 = (gas.mu / (gas.rho * a * d)).sqrt();
@@ -48,11 +48,7 @@ mod tests {
     #[test]
     fn isolated_particle_and_derivative() {
         for &alpha in &[1.0, 0.7] {
-            let gas = GasState {
-                alpha,
-                rho: 1.2,
-                mu: 1.8e-5,
-            };
+            let gas = GasState::new(alpha, 1.2, 1.8e-5);
             let d = 3e-3;
             let w = 0.4;
             let re = gas.rho * alpha * d * w / gas.mu;

@@ -43,36 +43,65 @@
 
 use super::GasState;
 
+/// The factors of [`beta`] that depend on the particle only (volume-
+/// equivalent diameter d, sphericity Phi, volume V), computed once per class
+/// so that the per-element evaluation has no division by a constant.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Constants {
+    /// d (m), for the Reynolds number.
+    d: f64,
+    /// 150 V / (Phi d)^2: Ergun's viscous term per `alpha_s mu / alpha_g`.
+    ergun_viscous: f64,
+    /// 1.75 V / (Phi d): Ergun's inertial term per `rho |u_r|`.
+    ergun_inertial: f64,
+    /// 18 V / d^2: the Stokes drag of Wen-Yu per `mu alpha_g^-2.65`.
+    stokes: f64,
+    /// 0.75 * 0.44 V / d: Wen-Yu's Newton regime per `alpha_g rho |u_r| alpha_g^-2.65`.
+    newton: f64,
+}
+
+impl Constants {
+    /// For volume-equivalent diameter `d`, sphericity `phi` (1 for a
+    /// sphere; used by the Ergun branch only, see the module doc) and
+    /// particle volume `volume`.
+    pub fn new(d: f64, phi: f64, volume: f64) -> Self {
+        let d_sv = phi * d;
+        Constants {
+            d,
+            ergun_viscous: 150.0 * volume / (d_sv * d_sv),
+            ergun_inertial: 1.75 * volume / d_sv,
+            stokes: 18.0 * volume / (d * d),
+            newton: 0.75 * 0.44 * volume / d,
+        }
+    }
+}
+
 /// Returns `(beta, dlog)`: the whole-particle coefficient `beta = K V / alpha_s`
-/// (kg/s) and `d ln beta / d ln |u_r|`, for volume-equivalent diameter `d`,
-/// sphericity `phi` (1 for a sphere; used by the Ergun branch only, see the
-/// module doc) and particle volume `volume`.
+/// (kg/s) and `d ln beta / d ln |u_r|`, for the particle of `c`.
 #[inline]
-pub fn beta(d: f64, phi: f64, volume: f64, gas: &GasState, w: f64) -> (f64, f64) {
+pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
     let ag = gas.alpha;
     let a_s = 1.0 - ag;
     if ag < 0.8 {
         // Ergun on the surface-volume diameter Phi d:
-        // K/alpha_s = 150 alpha_s mu/(alpha_g (Phi d)^2) + 1.75 rho |u_r| / (Phi d).
-        let d_sv = phi * d;
-        let visc = 150.0 * a_s * gas.mu / (ag * d_sv * d_sv);
-        let inert = 1.75 * gas.rho * w / d_sv;
+        // K V/alpha_s = V [150 alpha_s mu/(alpha_g (Phi d)^2) + 1.75 rho |u_r| / (Phi d)].
+        let visc = c.ergun_viscous * a_s * gas.mu / ag;
+        let inert = c.ergun_inertial * gas.rho * w;
         let k = visc + inert;
-        (k * volume, if k > 0.0 { inert / k } else { 0.0 })
+        (k, if k > 0.0 { inert / k } else { 0.0 })
     } else {
-        let re_g = ag * gas.rho * d * w / gas.mu;
+        let re_g = ag * c.d * w * gas.inv_nu;
         // alpha_g^-2.65 (skipped in the dilute limit, where it is exactly 1).
         let void = if ag < 1.0 { ag.powf(-2.65) } else { 1.0 };
         if re_g < 1000.0 {
             // 3/4 C_D rho |u_r| / d with C_D = 24/(alpha_g Re)(1 + 0.15 (alpha_g Re)^0.687)
             // = 18 mu / (alpha_g d^2) (1 + ...); times alpha_g^-1.65 gives alpha_g^-2.65.
             let t = 0.15 * re_g.powf(0.687);
-            let k = 18.0 * gas.mu / (d * d) * void * (1.0 + t);
-            (k * volume, 0.687 * t / (1.0 + t))
+            let one_t = 1.0 + t;
+            (c.stokes * gas.mu * void * one_t, 0.687 * t / one_t)
         } else {
             // 3/4 0.44 alpha_g rho |u_r| alpha_g^-2.65 / d.
-            let k = 0.75 * 0.44 * ag * gas.rho * w * void / d;
-            (k * volume, 1.0)
+            (c.newton * ag * gas.rho * w * void, 1.0)
         }
     }
 }
@@ -86,17 +115,13 @@ mod tests {
     /// whatever the sphericity (it enters the Ergun branch only).
     #[test]
     fn dilute_limit_is_schiller_naumann() {
-        let gas = GasState {
-            alpha: 1.0,
-            rho: 1.2,
-            mu: 1.8e-5,
-        };
+        let gas = GasState::new(1.0, 1.2, 1.8e-5);
         let d: f64 = 2e-3;
         let v = std::f64::consts::PI * d.powi(3) / 6.0;
         let w = 0.7;
         let re = gas.rho * d * w / gas.mu;
         let f_sn = 3.0 * std::f64::consts::PI * gas.mu * d * w * (1.0 + 0.15 * re.powf(0.687));
-        let (b, _) = beta(d, 0.7, v, &gas, w);
+        let (b, _) = beta(&Constants::new(d, 0.7, v), &gas, w);
         assert!((b * w / f_sn - 1.0).abs() < 1e-12);
     }
 
@@ -106,18 +131,14 @@ mod tests {
     /// identity, tolerance is rounding.
     #[test]
     fn ergun_branch_uses_phi_d() {
-        let gas = GasState {
-            alpha: 0.45,
-            rho: 1.2,
-            mu: 1.8e-5,
-        };
+        let gas = GasState::new(0.45, 1.2, 1.8e-5);
         let (d, phi, w): (f64, f64, f64) = (2e-3, 0.78, 0.3);
         let v = std::f64::consts::PI * d.powi(3) / 6.0;
         let a_s: f64 = 1.0 - gas.alpha;
         let d_sv = phi * d;
         let k = 150.0 * a_s * a_s * gas.mu / (gas.alpha * d_sv * d_sv)
             + 1.75 * a_s * gas.rho * w / d_sv;
-        let (b, _) = beta(d, phi, v, &gas, w);
+        let (b, _) = beta(&Constants::new(d, phi, v), &gas, w);
         assert!((b / (k * v / a_s) - 1.0).abs() < 1e-12);
     }
 }

@@ -114,7 +114,7 @@ impl Coefficients {
 /// Whole-body resistances: `beta = F/|u_r| = pi/8 mu d_v (C_D Re)`.
 #[inline]
 pub fn resistance(c: &Coefficients, d_v: f64, gas: &GasState, w: f64) -> Resistance {
-    let re = gas.rho * d_v * w / gas.mu;
+    let re = d_v * w * gas.inv_nu;
     let (r_par, r_perp, k_par, k_perp) = c.cd_re(re);
     let scale = 0.125 * PI * gas.mu * d_v;
     Resistance {

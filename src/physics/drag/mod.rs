@@ -59,6 +59,22 @@ pub struct GasState {
     pub rho: f64,
     /// Dynamic viscosity (Pa s).
     pub mu: f64,
+    /// `rho / mu` (s/m2), so that every Reynolds number is a product
+    /// (`Re = d |u_r| inv_nu`): one division per element instead of one per
+    /// correlation term (divisions are the long-latency steps of the force
+    /// stage, see benches/particle_step.rs).
+    pub inv_nu: f64,
+}
+
+impl GasState {
+    pub fn new(alpha: f64, rho: f64, mu: f64) -> Self {
+        GasState {
+            alpha,
+            rho,
+            mu,
+            inv_nu: rho / mu,
+        }
+    }
 }
 
 /// Constants of one particle class used by every correlation (computed once
@@ -79,6 +95,8 @@ pub struct ClassConstants {
     /// Sphericity Phi = pi d_v^2 / surface (1 for a sphere): the Ergun
     /// branch of Gidaspow works on Phi d_v ([`gidaspow`]).
     pub sphericity: f64,
+    /// The diameter factors of Gidaspow's law for this class.
+    pub gidaspow: gidaspow::Constants,
     /// Hoelzer-Sommerfeld coefficients, see [`hoelzer_sommerfeld::Coefficients`].
     pub hs: hoelzer_sommerfeld::Coefficients,
     /// Stokes resistances divided by mu, see [`stokes::Resistances`].
@@ -100,6 +118,8 @@ impl ClassConstants {
         let n_f = n.max(1) as f64;
         let l = c.length;
         let d_v = c.equivalent_diameter();
+        let sphericity =
+            PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter);
         ClassConstants {
             n_elements: n,
             length: l,
@@ -111,7 +131,8 @@ impl ClassConstants {
             inertia_transverse: c.inertia_transverse(),
             inertia_axial: c.inertia_axial(),
             d_v,
-            sphericity: PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter),
+            sphericity,
+            gidaspow: gidaspow::Constants::new(d_v, sphericity, c.volume()),
             hs: hoelzer_sommerfeld::Coefficients::for_cylinder(l, c.diameter),
             stokes: stokes::Resistances::for_cylinder(l, c.diameter),
             // Midpoints of N equal segments: (1/N) sum s_j^2 = L^2 (1 - 1/N^2) / 12.
@@ -142,6 +163,7 @@ impl ClassConstants {
             inertia_axial: c.inertia_axial(),
             d_v: d,
             sphericity: 1.0,
+            gidaspow: gidaspow::Constants::new(d, 1.0, c.volume()),
             hs: hoelzer_sommerfeld::Coefficients::sphere(),
             stokes: st,
             chain_second_moment: 0.0,
@@ -156,7 +178,7 @@ impl ClassConstants {
 pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: f64) -> Resistance {
     match model {
         DragModelName::Gidaspow => {
-            let (beta, dlog) = gidaspow::beta(cc.d_v, cc.sphericity, cc.volume, gas, w);
+            let (beta, dlog) = gidaspow::beta(&cc.gidaspow, gas, w);
             split_isotropic(cc, gas, w, beta, dlog)
         }
         DragModelName::DiFelice => {
@@ -183,7 +205,7 @@ fn split_isotropic(
     beta: f64,
     dlog: f64,
 ) -> Resistance {
-    let re = gas.rho * cc.d_v * w / gas.mu;
+    let re = cc.d_v * w * gas.inv_nu;
     let (s_par, s_perp) = hoelzer_sommerfeld::split(&cc.hs, re);
     Resistance {
         par: beta * s_par,
@@ -224,11 +246,7 @@ mod tests {
         assert!((cc.stokes.perp / (3.0 * PI * d) - 1.0).abs() < 1e-15);
         assert!((cc.stokes.rot_transverse / (PI * d.powi(3)) - 1.0).abs() < 1e-15);
         assert_eq!(cc.chain_second_moment, 0.0);
-        let gas = GasState {
-            alpha: 0.6,
-            rho: 1.2,
-            mu: 1.8e-5,
-        };
+        let gas = GasState::new(0.6, 1.2, 1.8e-5);
         for model in [
             DragModelName::Gidaspow,
             DragModelName::DiFelice,
