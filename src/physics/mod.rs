@@ -55,6 +55,7 @@
 
 pub mod drag;
 pub mod elements;
+pub mod fixed_pow;
 mod forces;
 pub mod solids_stress;
 

@@ -42,6 +42,13 @@
 //! original's jump for spheres at high Re; none for spheres (Phi = 1).
 
 use super::GasState;
+use crate::physics::fixed_pow::FixedPow;
+use std::sync::LazyLock;
+
+/// `x^0.687` (Schiller-Naumann) and `x^-2.65` (Wen-Yu's voidage function)
+/// by table ([`FixedPow`]: powf's answer to a few ulp, three times faster).
+static RE_POW: LazyLock<FixedPow> = LazyLock::new(|| FixedPow::new(0.687));
+static VOID_POW: LazyLock<FixedPow> = LazyLock::new(|| FixedPow::new(-2.65));
 
 /// The factors of [`beta`] that depend on the particle only (volume-
 /// equivalent diameter d, sphericity Phi, volume V), computed once per class
@@ -92,11 +99,11 @@ pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
     } else {
         let re_g = ag * c.d * w * gas.inv_nu;
         // alpha_g^-2.65 (skipped in the dilute limit, where it is exactly 1).
-        let void = if ag < 1.0 { ag.powf(-2.65) } else { 1.0 };
+        let void = if ag < 1.0 { VOID_POW.pow(ag) } else { 1.0 };
         if re_g < 1000.0 {
             // 3/4 C_D rho |u_r| / d with C_D = 24/(alpha_g Re)(1 + 0.15 (alpha_g Re)^0.687)
             // = 18 mu / (alpha_g d^2) (1 + ...); times alpha_g^-1.65 gives alpha_g^-2.65.
-            let t = 0.15 * re_g.powf(0.687);
+            let t = 0.15 * RE_POW.pow(re_g);
             let one_t = 1.0 + t;
             (c.stokes * gas.mu * void * one_t, 0.687 * t / one_t)
         } else {
