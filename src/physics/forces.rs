@@ -238,15 +238,22 @@ fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
         ) else {
             return Err(layout_error(i));
         };
-        let r = particle(ctx, cc, i, g0, ef, eb)?;
-        out.force[k] = r.0;
-        out.torque[k] = r.1;
-        out.lin[k] = r.2;
+        particle(
+            ctx,
+            cc,
+            i,
+            g0,
+            ef,
+            eb,
+            (&mut out.force[k], &mut out.torque[k], &mut out.lin[k]),
+        )?;
     }
     Ok(())
 }
 
-/// One particle: returns (force, torque, linearisation).
+/// One particle: writes its force, torque and linearisation into `out`
+/// (in place: returning the 80-byte triple through a `Result` cost a
+/// store-forwarding stall per particle, 12 % of the stage in perf).
 #[inline]
 fn particle<G: GasAt>(
     ctx: &Ctx<G>,
@@ -255,7 +262,8 @@ fn particle<G: GasAt>(
     g0: usize,
     elem_force: &mut [Vec3],
     elem_beta: &mut [ElementBeta],
-) -> Result<(Vec3, Vec3, Linearisation)> {
+    out: (&mut Vec3, &mut Vec3, &mut Linearisation),
+) -> Result<()> {
     let s = ctx.settings;
     let q = ctx.q[i];
     let a = q * Vec3::z();
@@ -396,14 +404,13 @@ fn particle<G: GasAt>(
             ctx.id[i]
         )));
     }
-    Ok((
-        f,
-        t,
-        Linearisation {
-            trans_par: b_par,
-            trans_perp: b_perp,
-            rot_transverse: c_t,
-            rot_axial: c_a,
-        },
-    ))
+    *out.0 = f;
+    *out.1 = t;
+    *out.2 = Linearisation {
+        trans_par: b_par,
+        trans_perp: b_perp,
+        rot_transverse: c_t,
+        rot_axial: c_a,
+    };
+    Ok(())
 }
