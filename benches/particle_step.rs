@@ -12,6 +12,11 @@
 //! resting on a wall (0.45 wall impacts per particle and step) while the 1e6
 //! were still in free flight.
 //!
+//! In this uniform gas a straight cylinder feels no torque, so the
+//! cylinders do not turn and the rotation runs its zero-angle shortcut;
+//! `CYLFLOW_BENCH_SPIN=1` starts them tumbling (random angular velocities up
+//! to 20 rad/s per axis) to measure the rotation too.
+//!
 //! `cargo bench --bench particle_step`; `CYLFLOW_BENCH_MAX=100000` limits the sizes.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
@@ -25,7 +30,7 @@ use std::time::{Duration, Instant};
 /// simulated time, in which a cylinder starting at rest falls at most 0.5 mm.
 const RESET_STEPS: usize = 100;
 
-fn engine(n: usize) -> Engine {
+fn engine(n: usize, spin: bool) -> Engine {
     let mesh = Mesh::box_mesh([20, 20, 40], [0.0, 0.0, 0.0], [0.2, 0.2, 0.4]).expect("box mesh");
     let class = ParticleClass {
         name: "pellet".into(),
@@ -58,7 +63,16 @@ fn engine(n: usize) -> Engine {
                 rng.random::<f64>() - 0.5,
             ) * 3.0,
         );
-        cloud.push(i as u64, 0, x, Vec3::zeros(), q, Vec3::zeros());
+        let omega = if spin {
+            Vec3::new(
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+                rng.random::<f64>() - 0.5,
+            ) * 40.0
+        } else {
+            Vec3::zeros()
+        };
+        cloud.push(i as u64, 0, x, Vec3::zeros(), q, omega);
     }
     let rho = 1.2;
     let gas = GasSource::Cells(CellFields::uniform(
@@ -87,7 +101,12 @@ fn bench(c: &mut Criterion) {
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(1_000_000);
-    let mut group = c.benchmark_group("particle_step");
+    let spin = std::env::var("CYLFLOW_BENCH_SPIN").is_ok_and(|v| v == "1");
+    let mut group = c.benchmark_group(if spin {
+        "particle_step_tumbling"
+    } else {
+        "particle_step"
+    });
     group.sample_size(10);
     group.measurement_time(Duration::from_secs(5));
     for &n in [1_000usize, 10_000, 100_000, 1_000_000]
@@ -99,7 +118,7 @@ fn bench(c: &mut Criterion) {
                 .num_threads(threads)
                 .build()
                 .expect("pool");
-            let mut e = engine(n);
+            let mut e = engine(n, spin);
             let initial = e.cloud.clone();
             let mut since_reset = 0;
             group.throughput(Throughput::Elements((4 * n) as u64));
