@@ -178,58 +178,27 @@ pub enum GasSource {
     Analytic(Analytic),
 }
 
-/// The gather stage: one [`GasSample`] per element, written into `samples`
-/// (sized once to the element count: no allocation in the step).
-pub fn gather(
-    cloud: &Cloud,
-    source: &GasSource,
-    props: GasProperties,
-    mesh: Option<&Mesh>,
-    interpolation: Interpolation,
-    samples: &mut [GasSample],
-) {
+/// The gather stage for an analytic gas: one [`GasSample`] per element,
+/// written into `samples` (sized once to the element count: no allocation
+/// in the step). Cell fields are not gathered: the force stage reads them
+/// through [`CellGas`].
+pub fn gather(cloud: &Cloud, analytic: &Analytic, props: GasProperties, samples: &mut [GasSample]) {
     let mu = props.rho * props.nu;
-    match source {
-        GasSource::Analytic(a) => {
-            samples
-                .par_iter_mut()
-                .zip(cloud.elem_pos.par_iter())
-                .for_each(|(s, x)| {
-                    let (u, grad_p, k, epsilon) = a.sample(x);
-                    *s = GasSample {
-                        u,
-                        alpha: 1.0,
-                        rho: props.rho,
-                        mu,
-                        grad_p,
-                        k,
-                        epsilon,
-                    };
-                });
-        }
-        GasSource::Cells(f) => {
-            let centres = mesh.map(|m| m.cell_centres());
-            samples
-                .par_iter_mut()
-                .zip(cloud.elem_pos.par_iter().zip(cloud.elem_cell.par_iter()))
-                .for_each(|(s, (x, &c))| {
-                    let c = c as usize;
-                    let mut u = f.u[c];
-                    if let (Interpolation::Linear, Some(cc)) = (interpolation, centres) {
-                        u += f.grad_u[c] * (x - cc[c]);
-                    }
-                    *s = GasSample {
-                        u,
-                        alpha: f.alpha[c],
-                        rho: props.rho,
-                        mu: props.rho * f.nu[c],
-                        grad_p: f.grad_p[c],
-                        k: f.k[c],
-                        epsilon: f.epsilon[c],
-                    };
-                });
-        }
-    }
+    samples
+        .par_iter_mut()
+        .zip(cloud.elem_pos.par_iter())
+        .for_each(|(s, x)| {
+            let (u, grad_p, k, epsilon) = analytic.sample(x);
+            *s = GasSample {
+                u,
+                alpha: 1.0,
+                rho: props.rho,
+                mu,
+                grad_p,
+                k,
+                epsilon,
+            };
+        });
 }
 
 /// The gas at the elements read straight from the cell fields, for the

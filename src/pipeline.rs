@@ -562,15 +562,8 @@ impl Engine {
     /// particle (one eddy per cylinder, see [`crate::turbulence`]).
     fn gather(&mut self, dt: f64) -> Result<()> {
         let analytic = matches!(self.gas, GasSource::Analytic(_));
-        if analytic {
-            crate::gas::gather(
-                &self.cloud,
-                &self.gas,
-                self.gas_props,
-                self.mesh.as_ref(),
-                self.interpolation,
-                &mut self.samples,
-            );
+        if let GasSource::Analytic(a) = &self.gas {
+            crate::gas::gather(&self.cloud, a, self.gas_props, &mut self.samples);
         }
         if matches!(self.dispersion, Dispersion::None(_)) {
             return Ok(());
