@@ -2,11 +2,13 @@
 //! export, or read once from an OpenFOAM time directory), or an analytic field
 //! (uniform, simple shear) for validation scenes without a mesh.
 //!
-//! The gather stage turns these into one [`crate::physics::GasSample`] per
-//! element: the cell value (the paper's choice: each element feels "the local
-//! flow field" of its grid cell) or, with `gasInterpolation linear;`, the cell
-//! value corrected by a least-squares cell gradient to the element position,
-//! which removes the staircase a particle sees when it crosses a face.
+//! The force stage sees one [`crate::physics::GasSample`] per element
+//! ([`CellGas`] builds it from the cell fields in place, [`gather`] stores it
+//! for an analytic gas): the cell value (the paper's choice: each element
+//! feels "the local flow field" of its grid cell) or, with
+//! `gasInterpolation linear;`, the cell value corrected by a least-squares
+//! cell gradient to the element position, which removes the staircase a
+//! particle sees when it crosses a face.
 
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;

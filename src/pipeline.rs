@@ -3,7 +3,9 @@
 //!
 //! 1. locate    ([`crate::mesh`]): elements and centroids in mesh cells;
 //! 2. gather    ([`crate::gas`], [`crate::turbulence`]): the gas each element
-//!    feels, with the turbulent fluctuation from k and epsilon;
+//!    feels, with the turbulent fluctuation from k and epsilon (cell fields
+//!    are read in place by the force stage through [`crate::gas::CellGas`]:
+//!    a stored copy per element was the step's largest memory stream);
 //! 3. forces    ([`crate::physics`]): element drag, pressure gradient,
 //!    buoyancy, summed to a force and a torque about the centroid;
 //! 4. integrate ([`crate::dynamics`]): 6-DOF rigid dynamics, quaternions;
