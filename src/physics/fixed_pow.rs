@@ -11,7 +11,7 @@
 //! `x^p = (2^e)^p * c_i^p * (1 + r)^p`,
 //!
 //! the first two factors from tables (each computed once with `powf`), the
-//! last from its binomial series to degree [`DEGREE`]. With N = 256 the
+//! last from its binomial series to degree 6. With N = 256 the
 //! first omitted term is `|C(p, 7)| r^7 <= 18 * (1/512)^7 = 2e-18` for
 //! |p| <= 3, below the rounding of the three products (<= 2 ulp together
 //! with the tables' own rounding); `r` itself comes from an exact
