@@ -64,13 +64,25 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
             let cl = consts
                 .get(*c as usize)
                 .ok_or_else(|| Error::Runtime(format!("dynamics: unknown class {c}")))?;
-            let m = cl.mass;
-            let (i_t, i_a) = (cl.inertia_transverse, cl.inertia_axial);
-            let gains = rotation::kick_gains(lin.rot_transverse, lin.rot_axial, i_t, i_a, h);
+            let inertia = rotation::Inertia {
+                transverse: cl.inertia_transverse,
+                axial: cl.inertia_axial,
+                inv_transverse: cl.inv_inertia_transverse,
+                inv_axial: cl.inv_inertia_axial,
+            };
+            let gains = rotation::kick_gains(lin.rot_transverse, lin.rot_axial, &inertia, h);
             let q0 = *qi;
             let a = q0 * nalgebra::Vector3::z();
-            let (x1, v1) =
-                translation::exponential_step(*x, *v, *f, a, lin.trans_par, lin.trans_perp, m, dt);
+            let (x1, v1) = translation::exponential_step(
+                *x,
+                *v,
+                *f,
+                a,
+                lin.trans_par,
+                lin.trans_perp,
+                cl.inv_mass,
+                dt,
+            );
             let om_ref_w = q0 * *om;
             let w1 = rotation::damped_kick(
                 *om,
@@ -80,7 +92,7 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
                 lin.rot_axial,
                 gains,
             );
-            let (q1, w2) = rotation::free_symmetric_top(q0, w1, i_t, i_a, dt);
+            let (q1, w2) = rotation::free_symmetric_top(q0, w1, &inertia, dt);
             let w3 = rotation::damped_kick(
                 w2,
                 q1.inverse_transform_vector(t),

@@ -57,7 +57,8 @@ pub fn phi12(x: f64) -> (f64, f64) {
     }
 }
 
-/// One exponential step; returns the new (position, velocity).
+/// One exponential step for a particle of mass `1 / inv_mass`; returns the
+/// new (position, velocity).
 #[allow(clippy::too_many_arguments)]
 #[inline]
 pub fn exponential_step(
@@ -67,13 +68,13 @@ pub fn exponential_step(
     axis: Vec3,
     b_par: f64,
     b_perp: f64,
-    mass: f64,
+    inv_mass: f64,
     dt: f64,
 ) -> (Vec3, Vec3) {
     let f_a = force.dot(&axis) * axis;
     let f_p = force - f_a;
-    let (za, zp) = (b_par * dt / mass, b_perp * dt / mass);
-    let inv_m = 1.0 / mass;
+    let inv_m = inv_mass;
+    let (za, zp) = (b_par * dt * inv_m, b_perp * dt * inv_m);
     let (p1a, p2a) = phi12(za);
     let (p1p, p2p) = phi12(zp);
     let v1 = v + (dt * inv_m) * (p1a * f_a + p1p * f_p);

@@ -90,6 +90,10 @@ pub struct ClassConstants {
     pub mass: f64,
     pub inertia_transverse: f64,
     pub inertia_axial: f64,
+    /// 1 / mass and 1 / inertias: the integrator multiplies by them.
+    pub inv_mass: f64,
+    pub inv_inertia_transverse: f64,
+    pub inv_inertia_axial: f64,
     /// Volume-equivalent diameter d_v.
     pub d_v: f64,
     /// Sphericity Phi = pi d_v^2 / surface (1 for a sphere): the Ergun
@@ -130,6 +134,9 @@ impl ClassConstants {
             mass: c.mass(),
             inertia_transverse: c.inertia_transverse(),
             inertia_axial: c.inertia_axial(),
+            inv_mass: 1.0 / c.mass(),
+            inv_inertia_transverse: 1.0 / c.inertia_transverse(),
+            inv_inertia_axial: 1.0 / c.inertia_axial(),
             d_v,
             sphericity,
             gidaspow: gidaspow::Constants::new(d_v, sphericity, c.volume()),
@@ -161,6 +168,9 @@ impl ClassConstants {
             mass: c.mass(),
             inertia_transverse: c.inertia_transverse(),
             inertia_axial: c.inertia_axial(),
+            inv_mass: 1.0 / c.mass(),
+            inv_inertia_transverse: 1.0 / c.inertia_transverse(),
+            inv_inertia_axial: 1.0 / c.inertia_axial(),
             d_v: d,
             sphericity: 1.0,
             gidaspow: gidaspow::Constants::new(d, 1.0, c.volume()),
