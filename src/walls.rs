@@ -389,11 +389,13 @@ impl WallSet {
             ..
         } = cloud;
         // Most particles leave at the broad phase (tens of ns): tasks of at
-        // least 512 keep the rayon overhead below the work.
+        // least 2048 (~60 us) keep the cost of waking the other thread
+        // below the work (with 512, 2 threads were no faster than 1 at 1e4
+        // cylinders; step_best bench).
         vel.par_iter_mut()
             .zip(omega.par_iter_mut())
             .enumerate()
-            .with_min_len(512)
+            .with_min_len(2048)
             .map(|(i, (v, w))| {
                 let shape = &this.shapes[class[i] as usize];
                 if this.planes.is_empty()

@@ -59,7 +59,9 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
         ws.lin.par_iter(),
     )
         .into_par_iter()
-        .with_min_len(512)
+        // Tasks of >= 2048 particles (~120 us): smaller ones cost more in
+        // waking the other thread than they share (step_best bench).
+        .with_min_len(2048)
         .try_for_each(|(x, v, qi, om, f, t, c, lin)| {
             let cl = consts
                 .get(*c as usize)

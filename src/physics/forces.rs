@@ -15,8 +15,10 @@ const THIRD: f64 = 1.0 / 3.0;
 /// 4-element cylinder is one chunk.
 const CHUNK: usize = 4;
 
-/// Particles per sequential leaf of the parallel split.
-const LEAF: usize = 256;
+/// Particles per sequential leaf of the parallel split (~70 us of work:
+/// smaller leaves cost more in waking threads than they share, step_best
+/// bench, 1e4 cylinders on 2 threads).
+const LEAF: usize = 512;
 
 /// Compute the element forces (`cloud.elem_force`), the total force and torque
 /// of every particle (`cloud.force`, `cloud.torque`, world frame, torque about
