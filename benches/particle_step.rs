@@ -38,12 +38,7 @@ fn bench(c: &mut Criterion) {
     group.measurement_time(Duration::from_secs(5));
     for n in step_scene::sizes() {
         for threads in [1usize, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool");
-            let mut e = step_scene::engine(n, spin);
-            let initial = e.cloud.clone();
+            let (pool, mut e, initial) = step_scene::setup(n, threads, spin);
             let mut since_reset = 0;
             group.throughput(Throughput::Elements((step_scene::ELEMENTS * n) as u64));
             group.bench_with_input(BenchmarkId::new(format!("{threads}thr"), n), &n, |b, _| {

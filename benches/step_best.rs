@@ -36,12 +36,7 @@ fn main() {
             _ => 4,
         });
         for threads in [1usize, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .expect("pool");
-            let mut e = step_scene::engine(n, spin);
-            let initial = e.cloud.clone();
+            let (pool, mut e, initial) = step_scene::setup(n, threads, spin);
             let elements = (step_scene::ELEMENTS * n * STEPS) as f64;
             let mut totals = Vec::with_capacity(blocks);
             let mut stage_best = [f64::INFINITY; 4];

@@ -29,6 +29,18 @@ pub fn spin() -> bool {
     std::env::var("CYLFLOW_BENCH_SPIN").is_ok_and(|v| v == "1")
 }
 
+/// A `threads`-thread pool, the engine with `n` cylinders and a copy of its
+/// initial cloud (to put the lattice back between timed blocks).
+pub fn setup(n: usize, threads: usize, spin: bool) -> (rayon::ThreadPool, Engine, Cloud) {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .expect("pool");
+    let e = engine(n, spin);
+    let initial = e.cloud.clone();
+    (pool, e, initial)
+}
+
 /// Elements per cylinder.
 pub const ELEMENTS: usize = 4;
 
