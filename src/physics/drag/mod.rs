@@ -115,20 +115,17 @@ pub struct ClassConstants {
 
 impl ClassConstants {
     pub fn new(c: &ParticleClass) -> Self {
-        if c.is_sphere() {
-            return Self::sphere(c);
-        }
-        let n = c.n_elements;
-        let n_f = n.max(1) as f64;
-        let l = c.length;
-        let d_v = c.equivalent_diameter();
-        let sphericity =
-            PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter);
+        let shape = if c.is_sphere() {
+            Shape::sphere(c)
+        } else {
+            Shape::cylinder(c)
+        };
+        let n_f = c.n_elements.max(1) as f64;
         ClassConstants {
-            n_elements: n,
-            length: l,
+            n_elements: c.n_elements,
+            length: shape.length,
             diameter: c.diameter,
-            aspect: l / c.diameter,
+            aspect: shape.aspect,
             volume: c.volume(),
             element_volume: c.volume() / n_f,
             mass: c.mass(),
@@ -137,15 +134,43 @@ impl ClassConstants {
             inv_mass: 1.0 / c.mass(),
             inv_inertia_transverse: 1.0 / c.inertia_transverse(),
             inv_inertia_axial: 1.0 / c.inertia_axial(),
+            d_v: shape.d_v,
+            sphericity: shape.sphericity,
+            gidaspow: gidaspow::Constants::new(shape.d_v, shape.sphericity, c.volume()),
+            hs: shape.hs,
+            stokes: shape.stokes,
+            chain_second_moment: shape.chain_second_moment,
+            inv_n: 1.0 / n_f,
+            inv_stokes_perp: 1.0 / shape.stokes.perp,
+        }
+    }
+}
+
+/// The shape-dependent part of [`ClassConstants`].
+struct Shape {
+    length: f64,
+    aspect: f64,
+    d_v: f64,
+    sphericity: f64,
+    hs: hoelzer_sommerfeld::Coefficients,
+    stokes: stokes::Resistances,
+    chain_second_moment: f64,
+}
+
+impl Shape {
+    fn cylinder(c: &ParticleClass) -> Self {
+        let n_f = c.n_elements.max(1) as f64;
+        let l = c.length;
+        let d_v = c.equivalent_diameter();
+        Shape {
+            length: l,
+            aspect: l / c.diameter,
             d_v,
-            sphericity,
-            gidaspow: gidaspow::Constants::new(d_v, sphericity, c.volume()),
+            sphericity: PI * d_v * d_v / (PI * c.diameter * l + 0.5 * PI * c.diameter * c.diameter),
             hs: hoelzer_sommerfeld::Coefficients::for_cylinder(l, c.diameter),
             stokes: stokes::Resistances::for_cylinder(l, c.diameter),
             // Midpoints of N equal segments: (1/N) sum s_j^2 = L^2 (1 - 1/N^2) / 12.
             chain_second_moment: l * l * (1.0 - 1.0 / (n_f * n_f)) / 12.0,
-            inv_n: 1.0 / n_f,
-            inv_stokes_perp: 1.0 / stokes::Resistances::for_cylinder(l, c.diameter).perp,
         }
     }
 
@@ -156,29 +181,14 @@ impl ClassConstants {
     /// (3 pi d, rotation pi d^3, [`stokes::Resistances::for_sphere`]) and no
     /// chain moment (one element at the centre).
     fn sphere(c: &ParticleClass) -> Self {
-        let d = c.diameter;
-        let st = stokes::Resistances::for_sphere(d);
-        ClassConstants {
-            n_elements: c.n_elements,
+        Shape {
             length: 0.0,
-            diameter: d,
             aspect: 0.0,
-            volume: c.volume(),
-            element_volume: c.volume() / c.n_elements.max(1) as f64,
-            mass: c.mass(),
-            inertia_transverse: c.inertia_transverse(),
-            inertia_axial: c.inertia_axial(),
-            inv_mass: 1.0 / c.mass(),
-            inv_inertia_transverse: 1.0 / c.inertia_transverse(),
-            inv_inertia_axial: 1.0 / c.inertia_axial(),
-            d_v: d,
+            d_v: c.diameter,
             sphericity: 1.0,
-            gidaspow: gidaspow::Constants::new(d, 1.0, c.volume()),
             hs: hoelzer_sommerfeld::Coefficients::sphere(),
-            stokes: st,
+            stokes: stokes::Resistances::for_sphere(c.diameter),
             chain_second_moment: 0.0,
-            inv_n: 1.0 / c.n_elements.max(1) as f64,
-            inv_stokes_perp: 1.0 / st.perp,
         }
     }
 }
