@@ -42,17 +42,6 @@ pub struct Inertia {
     pub inv_axial: f64,
 }
 
-impl Inertia {
-    pub fn new(transverse: f64, axial: f64) -> Self {
-        Inertia {
-            transverse,
-            axial,
-            inv_transverse: 1.0 / transverse,
-            inv_axial: 1.0 / axial,
-        }
-    }
-}
-
 /// Exact torque-free motion of a symmetric top over `dt`; returns the new
 /// orientation and body angular velocity.
 #[inline]

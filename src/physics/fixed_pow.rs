@@ -72,11 +72,6 @@ impl FixedPow {
         }
     }
 
-    /// The exponent.
-    pub fn exponent(&self) -> f64 {
-        self.p
-    }
-
     /// `x^p`, within a few ulp of `x.powf(p)`.
     #[inline]
     pub fn pow(&self, x: f64) -> f64 {
