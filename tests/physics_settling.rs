@@ -49,6 +49,15 @@ fn settle(
 }
 
 /// Solve m_eff g = F(U) for U by bisection (F increasing in U), to 1e-13 relative.
+/// Terminal velocity of a sphere of diameter `d` and buoyant weight
+/// `weight` under the Schiller-Naumann drag 3 pi mu d u (1 + 0.15 Re^0.687).
+fn schiller_naumann_terminal(d: f64, weight: f64) -> f64 {
+    solve(weight, |u| {
+        let re = RHO_G * d * u / MU;
+        3.0 * PI * MU * d * u * (1.0 + 0.15 * re.powf(0.687))
+    })
+}
+
 fn solve(weight: f64, drag: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (0.0, 1.0);
     while drag(hi) < weight {
@@ -141,10 +150,7 @@ fn one_element_sphere_schiller_naumann() {
     let vol = PI / 4.0 * d * d * l;
     let d_v = (6.0 * vol / PI).cbrt();
     let weight = (rho_p - RHO_G) * vol * G;
-    let u_t = solve(weight, |u| {
-        let re = RHO_G * d_v * u / MU;
-        3.0 * PI * MU * d_v * u * (1.0 + 0.15 * re.powf(0.687))
-    });
+    let u_t = schiller_naumann_terminal(d_v, weight);
     let settings = ForceSettings {
         drag_model: DragModelName::Gidaspow,
         element_drag: ElementDrag::Isotropic,
@@ -182,10 +188,7 @@ fn true_sphere_schiller_naumann() {
     let (d, rho_p) = (1e-3, 1500.0);
     let vol = PI * d * d * d / 6.0;
     let weight = (rho_p - RHO_G) * vol * G;
-    let u_t = solve(weight, |u| {
-        let re = RHO_G * d * u / MU;
-        3.0 * PI * MU * d * u * (1.0 + 0.15 * re.powf(0.687))
-    });
+    let u_t = schiller_naumann_terminal(d, weight);
     let settings = ForceSettings {
         drag_model: DragModelName::Gidaspow,
         ..Default::default()

@@ -380,18 +380,24 @@ mod tests {
         })
     }
 
+    /// A 3 x 3 x 6 box of 4 mm cells with tau = 7 + b z at the cell centres.
+    fn linear_tau(b: f64) -> (Mesh, SolidsStress) {
+        let mesh = Mesh::box_mesh([3, 3, 6], [0.0; 3], [0.012, 0.012, 0.024]).unwrap();
+        let mut ss = SolidsStress::new(model(), &mesh);
+        for (t, x) in ss.tau.iter_mut().zip(mesh.cell_centres()) {
+            *t = 7.0 + b * x.z;
+        }
+        (mesh, ss)
+    }
+
     /// Gauss with linear face values reproduces the gradient of a linear
     /// field exactly in interior cells; a cell on a zero-gradient boundary
     /// normal to the gradient gets half of it (its boundary face carries the
     /// cell value, a one-sided difference over half the distance).
     #[test]
     fn gauss_gradient_of_a_linear_field() {
-        let mesh = Mesh::box_mesh([3, 3, 6], [0.0; 3], [0.012, 0.012, 0.024]).unwrap();
-        let mut ss = SolidsStress::new(model(), &mesh);
         let b = 250.0;
-        for (t, x) in ss.tau.iter_mut().zip(mesh.cell_centres()) {
-            *t = 7.0 + b * x.z;
-        }
+        let (mesh, mut ss) = linear_tau(b);
         ss.gradient(&mesh);
         for (c, g) in ss.grad.iter().enumerate() {
             let (i, j, k) = (c % 3, (c / 3) % 3, c / 9);
@@ -412,12 +418,8 @@ mod tests {
     /// to b at its top face.
     #[test]
     fn face_gradient_at_points() {
-        let mesh = Mesh::box_mesh([3, 3, 6], [0.0; 3], [0.012, 0.012, 0.024]).unwrap();
-        let mut ss = SolidsStress::new(model(), &mesh);
         let b = 250.0;
-        for (t, x) in ss.tau.iter_mut().zip(mesh.cell_centres()) {
-            *t = 7.0 + b * x.z;
-        }
+        let (mesh, mut ss) = linear_tau(b);
         let (owner, neighbour) = (mesh.owner(), mesh.neighbour());
         for f in 0..mesh.n_internal_faces() {
             ss.sn_grad[f] =
