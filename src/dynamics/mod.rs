@@ -47,7 +47,6 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
         ..
     } = cloud;
     let consts = &ws.class_constants;
-    let h = 0.5 * dt;
     (
         pos.par_iter_mut(),
         vel.par_iter_mut(),
@@ -72,37 +71,19 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
                 inv_transverse: cl.inv_inertia_transverse,
                 inv_axial: cl.inv_inertia_axial,
             };
-            let gains = rotation::kick_gains(lin.rot_transverse, lin.rot_axial, &inertia, h);
             let q0 = *qi;
-            let a = q0 * nalgebra::Vector3::z();
             let (x1, v1) = translation::exponential_step(
                 *x,
                 *v,
                 *f,
-                a,
+                rotation::axis(&q0),
                 lin.trans_par,
                 lin.trans_perp,
                 cl.inv_mass,
                 dt,
             );
-            let om_ref_w = q0 * *om;
-            let w1 = rotation::damped_kick(
-                *om,
-                q0.inverse_transform_vector(t),
-                *om,
-                lin.rot_transverse,
-                lin.rot_axial,
-                gains,
-            );
-            let (q1, w2) = rotation::free_symmetric_top(q0, w1, &inertia, dt);
-            let w3 = rotation::damped_kick(
-                w2,
-                q1.inverse_transform_vector(t),
-                q1.inverse_transform_vector(&om_ref_w),
-                lin.rot_transverse,
-                lin.rot_axial,
-                gains,
-            );
+            let (q1, w3) =
+                rotation::step(q0, *om, *t, lin.rot_transverse, lin.rot_axial, &inertia, dt);
             *x = x1;
             *v = v1;
             *qi = q1;

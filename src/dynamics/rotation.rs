@@ -30,6 +30,7 @@
 
 use super::translation::phi1;
 use crate::state::{Quat, Vec3};
+use nalgebra::Quaternion;
 
 /// Principal moments of inertia of a symmetric top (kg m2) with their
 /// reciprocals: the step multiplies by them (it divided 13 times per
@@ -42,52 +43,156 @@ pub struct Inertia {
     pub inv_axial: f64,
 }
 
-/// Exact torque-free motion of a symmetric top over `dt`; returns the new
-/// orientation and body angular velocity.
+/// The body z axis of `q` in the world frame, `q e_z` (the third column of
+/// its rotation matrix; 9 operations against nalgebra's general rotation of
+/// a vector, 27).
 #[inline]
-pub fn free_symmetric_top(q: Quat, omega_b: Vec3, inertia: &Inertia, dt: f64) -> (Quat, Vec3) {
-    let (i_t, i_a) = (inertia.transverse, inertia.axial);
-    let (inv_t, inv_a) = (inertia.inv_transverse, inertia.inv_axial);
-    let l_b = Vec3::new(i_t * omega_b.x, i_t * omega_b.y, i_a * omega_b.z);
-    let l_w = q * l_b;
-    let spin = omega_b.z * (i_t - i_a) * inv_t;
-    let q1 = Quat::from_scaled_axis(l_w * (dt * inv_t))
-        * q
-        * Quat::from_scaled_axis(Vec3::z() * (spin * dt));
-    let q1 = Quat::new_normalize(q1.into_inner());
-    let l_b1 = q1.inverse_transform_vector(&l_w);
-    (
-        q1,
-        Vec3::new(l_b1.x * inv_t, l_b1.y * inv_t, l_b1.z * inv_a),
+pub fn axis(q: &Quat) -> Vec3 {
+    let (w, x, y, z) = (q.w, q.i, q.j, q.k);
+    Vec3::new(
+        2.0 * (x * z + w * y),
+        2.0 * (y * z - w * x),
+        1.0 - 2.0 * (x * x + y * y),
     )
 }
 
-/// Gains `h/I phi1(C h/I)` of a kick of length `h` (transverse, axial):
-/// computed once per step and used by both half kicks.
+/// `(cos(theta/2), sin(theta/2)/theta)` for `theta^2 = t2`: the scalar
+/// part and the vector-part factor of the quaternion of a rotation by
+/// `theta`. Below theta = 0.1 (every step of a particle turning slower than
+/// 1000 rad/s at dt = 1e-4 s) their Taylor series to theta^10, whose first
+/// omitted terms are below 1e-24 there, far under one ulp: no sqrt, no
+/// division, no libm call, and exact at rest.
 #[inline]
-pub fn kick_gains(c_t: f64, c_a: f64, inertia: &Inertia, h: f64) -> (f64, f64) {
-    let (g_t, g_a) = (h * inertia.inv_transverse, h * inertia.inv_axial);
-    (g_t * phi1(c_t * g_t), g_a * phi1(c_a * g_a))
+fn half_angle(t2: f64) -> (f64, f64) {
+    if t2 < 1e-2 {
+        // cos(x/2) = sum (-1)^n x^2n / (4^n (2n)!),
+        // sin(x/2)/x = sum (-1)^n x^2n / (2^(2n+1) (2n+1)!), evaluated in
+        // Estrin's scheme (three levels instead of Horner's six: this sits
+        // on the step's critical path).
+        let t4 = t2 * t2;
+        let t8 = t4 * t4;
+        let c = (1.0 - t2 * (1.0 / 8.0))
+            + t4 * (1.0 / 384.0 - t2 * (1.0 / 46_080.0))
+            + t8 * (1.0 / 10_321_920.0 - t2 * (1.0 / 3_715_891_200.0));
+        let s = (0.5 - t2 * (1.0 / 48.0))
+            + t4 * (1.0 / 3840.0 - t2 * (1.0 / 645_120.0))
+            + t8 * (1.0 / 185_794_560.0 - t2 * (1.0 / 81_749_606_400.0));
+        (c, s)
+    } else {
+        let theta = t2.sqrt();
+        let (s, c) = (0.5 * theta).sin_cos();
+        (c, s / theta)
+    }
 }
 
-/// Kick in the body frame with linearised damping: body-frame torque `t_b`,
-/// reference (force-evaluation) angular velocity `ref_b`, damping `c_t`
-/// (transverse) and `c_a` (axial), gains from [`kick_gains`]:
-/// `omega += gain (T - C (omega - omega_ref))`, exact for the linear ODE
-/// `I domega/dt = T - C (omega - omega_ref)` over the kick.
+/// One rotation step of a symmetric top: half kick, exact free motion over
+/// `dt`, half kick (module docs), for the body-frame angular velocity
+/// `omega_b`, the world-frame torque `torque` held over the step and the
+/// body-frame damping `c_t` (transverse), `c_a` (axial) of the
+/// linearisation about `omega_b`. Returns the new orientation and body
+/// angular velocity.
 #[inline]
-pub fn damped_kick(
+pub fn step(
+    q0: Quat,
     omega_b: Vec3,
-    t_b: Vec3,
-    ref_b: Vec3,
+    torque: Vec3,
     c_t: f64,
     c_a: f64,
-    gains: (f64, f64),
-) -> Vec3 {
-    let (gt, ga) = gains;
-    Vec3::new(
-        omega_b.x + gt * (t_b.x - c_t * (omega_b.x - ref_b.x)),
-        omega_b.y + gt * (t_b.y - c_t * (omega_b.y - ref_b.y)),
-        omega_b.z + ga * (t_b.z - c_a * (omega_b.z - ref_b.z)),
-    )
+    inertia: &Inertia,
+    dt: f64,
+) -> (Quat, Vec3) {
+    let (i_t, i_a) = (inertia.transverse, inertia.axial);
+    let (inv_t, inv_a) = (inertia.inv_transverse, inertia.inv_axial);
+    let h = 0.5 * dt;
+    // Kick gains h/I phi1(C h/I), one set for both half kicks.
+    let (g_t, g_a) = (h * inv_t, h * inv_a);
+    let (g_t, g_a) = (g_t * phi1(c_t * g_t), g_a * phi1(c_a * g_a));
+    // Body-frame components by diagonal products; the rotations in and out
+    // of the body frame depend on q0 or q1 only, so they run side by side
+    // and the dependency chain from q0 to q1 stays short (a world-frame
+    // version with two rotations was slower: one long chain, 17 against
+    // 14 ns per element-step at rest, step_best bench).
+    let t_b0 = q0.inverse_transform_vector(&torque);
+    // The reference of the linearisation (world frame).
+    let w_ref = q0 * omega_b;
+    // 1. Half kick; its reference is the current omega, so the damping
+    //    term vanishes: omega += g T.
+    let w1 = Vec3::new(
+        omega_b.x + g_t * t_b0.x,
+        omega_b.y + g_t * t_b0.y,
+        omega_b.z + g_a * t_b0.z,
+    );
+    // 2. Free motion: world angular momentum L = q0 (I w1), precession
+    //    about L at |L|/I_t, body spin at omega_3 (I_t - I_a)/I_t.
+    let l = q0 * Vec3::new(i_t * w1.x, i_t * w1.y, i_a * w1.z);
+    let spin = w1.z * (i_t - i_a) * inv_t * dt;
+    let prec = l * (dt * inv_t);
+    let (pc, ps) = half_angle(prec.norm_squared());
+    let (sc, ss) = half_angle(spin * spin);
+    let (ss, sw) = (ss * spin, q0.quaternion());
+    // q0 exp(spin e_z): the product with a rotation about z, written out
+    // (the other three components of its vector part are zero).
+    let q_spin = Quaternion::new(
+        sw.w * sc - sw.k * ss,
+        sw.i * sc + sw.j * ss,
+        sw.j * sc - sw.i * ss,
+        sw.w * ss + sw.k * sc,
+    );
+    let p = ps * prec;
+    let q1 = Quaternion::new(pc, p.x, p.y, p.z) * q_spin;
+    // A product of unit quaternions: |q1|^2 = 1 + e with e of the order of
+    // the rounding, so 1/|q1| = (3 - |q1|^2)/2 + O(e^2) (one Newton step of
+    // the inverse square root from 1) renormalises to rounding without a
+    // sqrt and a division on the critical path.
+    let q1 = Quat::new_unchecked(q1 * (0.5 * (3.0 - q1.norm_squared())));
+    let l_b = q1.inverse_transform_vector(&l);
+    let t_b = q1.inverse_transform_vector(&torque);
+    let r_b = q1.inverse_transform_vector(&w_ref);
+    // 3. Half kick about the reference, in the new orientation:
+    //    omega += g (T - C (omega - omega_ref)), omega = I^-1 L.
+    let w2 = Vec3::new(l_b.x * inv_t, l_b.y * inv_t, l_b.z * inv_a);
+    let w3 = Vec3::new(
+        w2.x + g_t * (t_b.x - c_t * (w2.x - r_b.x)),
+        w2.y + g_t * (t_b.y - c_t * (w2.y - r_b.y)),
+        w2.z + g_a * (t_b.z - c_a * (w2.z - r_b.z)),
+    );
+    (q1, w3)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The series branch of `half_angle` against libm on both sides of its
+    /// switch at theta = 0.1: within 2 ulp (the series' truncation error is
+    /// below 1e-24, so only the rounding of its few operations remains).
+    #[test]
+    fn half_angle_series_matches_sin_cos() {
+        for theta in [1e-9, 1e-6, 1e-3, 0.01, 0.05, 0.0999, 0.1, 0.3] {
+            let (c, s) = half_angle(theta * theta);
+            let (s_ref, c_ref) = (0.5 * theta).sin_cos();
+            assert!((c - c_ref).abs() <= 4.5e-16 * c_ref, "cos at {theta}");
+            let s_ref = s_ref / theta;
+            assert!((s - s_ref).abs() <= 4.5e-16 * s_ref, "sin at {theta}");
+        }
+        assert_eq!(half_angle(0.0), (1.0, 0.5));
+    }
+
+    /// The renormalisation of a step keeps the quaternion unit to rounding
+    /// over many steps of a fast tumble (the Newton step contracts any
+    /// deviation e to O(e^2), so rounding cannot accumulate).
+    #[test]
+    fn tumbling_keeps_unit_norm() {
+        let inertia = Inertia {
+            transverse: 2.0,
+            axial: 0.5,
+            inv_transverse: 0.5,
+            inv_axial: 2.0,
+        };
+        let (mut q, mut w) = (Quat::identity(), Vec3::new(30.0, -20.0, 50.0));
+        for _ in 0..100_000 {
+            (q, w) = step(q, w, Vec3::zeros(), 0.0, 0.0, &inertia, 1e-3);
+        }
+        assert!((q.quaternion().norm() - 1.0).abs() < 1e-14);
+    }
 }
