@@ -73,7 +73,7 @@ impl FixedPow {
     }
 
     /// `x^p`, within a few ulp of `x.powf(p)`.
-    #[inline]
+    #[inline(always)]
     pub fn pow(&self, x: f64) -> f64 {
         let bits = x.to_bits();
         let e = ((bits >> 52) & 0x7ff) as i64 - 1023;

@@ -15,7 +15,7 @@ use super::GasState;
 use std::f64::consts::{LN_10, PI};
 
 /// Returns `(beta, dlog)` with `F = beta u_r` for the whole particle.
-#[inline]
+#[inline(always)]
 pub fn beta(d: f64, gas: &GasState, w: f64) -> (f64, f64) {
     let a = gas.alpha;
     let re = a * d * w * gas.inv_nu;

@@ -85,7 +85,7 @@ impl Constants {
 
 /// Returns `(beta, dlog)`: the whole-particle coefficient `beta = K V / alpha_s`
 /// (kg/s) and `d ln beta / d ln |u_r|`, for the particle of `c`.
-#[inline]
+#[inline(always)]
 pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
     let ag = gas.alpha;
     let a_s = 1.0 - ag;

@@ -96,7 +96,7 @@ impl Coefficients {
     }
 
     /// `(C_D Re)` end-on and broadside, and their `d ln / d ln Re`.
-    #[inline]
+    #[inline(always)]
     fn cd_re(&self, re: f64) -> (f64, f64, f64, f64) {
         let sr = re.sqrt();
         let r_par = self.a_par + self.b * sr + self.c_par * re;
@@ -112,7 +112,7 @@ impl Coefficients {
 }
 
 /// Whole-body resistances: `beta = F/|u_r| = pi/8 mu d_v (C_D Re)`.
-#[inline]
+#[inline(always)]
 pub fn resistance(c: &Coefficients, d_v: f64, gas: &GasState, w: f64) -> Resistance {
     let re = d_v * w * gas.inv_nu;
     let (r_par, r_perp, k_par, k_perp) = c.cd_re(re);
@@ -126,7 +126,7 @@ pub fn resistance(c: &Coefficients, d_v: f64, gas: &GasState, w: f64) -> Resista
 
 /// Anisotropy factors `(s_par, s_perp)` with `(s_par + 2 s_perp)/3 = 1`, in the
 /// ratio of the end-on to broadside Hoelzer-Sommerfeld resistances at `re`.
-#[inline]
+#[inline(always)]
 pub fn split(c: &Coefficients, re: f64) -> (f64, f64) {
     let (r_par, r_perp, _, _) = c.cd_re(re);
     let norm = 3.0 / (r_par + 2.0 * r_perp);

@@ -194,7 +194,7 @@ impl Shape {
 }
 
 /// Whole-body resistance of the chosen model at relative speed `w` (m/s).
-#[inline]
+#[inline(always)]
 pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: f64) -> Resistance {
     match model {
         DragModelName::Gidaspow => {
@@ -217,7 +217,7 @@ pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: 
 /// Split an isotropic resistance `beta` into along/across-axis parts with the
 /// Hoelzer-Sommerfeld anisotropy of the same cylinder at the single-particle
 /// Reynolds number rho d_v w / mu, keeping (par + 2 perp)/3 = beta.
-#[inline]
+#[inline(always)]
 fn split_isotropic(
     cc: &ClassConstants,
     gas: &GasState,
@@ -235,7 +235,7 @@ fn split_isotropic(
 }
 
 /// Cross-sectional area of the volume-equivalent sphere, pi d_v^2 / 4.
-#[inline]
+#[inline(always)]
 pub(crate) fn sphere_area(d_v: f64) -> f64 {
     0.25 * PI * d_v * d_v
 }
