@@ -226,7 +226,7 @@ impl crate::physics::GasAt for CellGas<'_> {
         self.n
     }
 
-    #[inline]
+    #[inline(always)]
     fn at(&self, e: usize, elem_cell: &[u32], elem_pos: &[Vec3]) -> GasSample {
         let f = self.fields;
         let c = elem_cell[e] as usize;

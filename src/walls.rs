@@ -131,6 +131,9 @@ pub struct WallSet {
     planes: Vec<(Vec3, f64)>,
     lo: Vec3,
     cell: f64,
+    /// `1 / cell` and `dims - 1` as floats, for [`Self::cell_index`].
+    inv_cell: f64,
+    max_index: Vec3,
     dims: [usize; 3],
     cell_start: Vec<u32>,
     cell_faces: Vec<u32>,
@@ -228,6 +231,8 @@ impl WallSet {
         let dims = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).min(1024));
         self.lo = lo;
         self.cell = cell;
+        self.inv_cell = 1.0 / cell;
+        self.max_index = Vec3::from_fn(|k, _| (dims[k] - 1) as f64);
         self.dims = dims;
         let n_cells = dims[0] * dims[1] * dims[2];
         let mut counts = vec![0u32; n_cells + 1];
@@ -325,7 +330,7 @@ impl WallSet {
         // index steps of x's cell (r bounds its extent from x on each axis),
         // one more step for the rounding of the index computation.
         // (A truncating cast is the floor here; NaN fails the first test.)
-        let steps = (reach + v.abs().max() * dt) * (1.0 + 1e-12) / self.cell;
+        let steps = (reach + v.abs().max() * dt) * (1.0 + 1e-12) * self.inv_cell;
         if steps < 1e9 && clear as i64 > steps as i64 + 2 {
             return true;
         }
@@ -355,16 +360,25 @@ impl WallSet {
     /// number, and NaN goes to 0 as with f64::clamp (the baseline x86-64
     /// target has no rounding instruction: f64::floor is a library call,
     /// which made this the main cost of the broad phase).
-    #[inline]
+    #[inline(always)]
     fn cell_index(&self, p: &Vec3) -> [usize; 3] {
-        [0, 1, 2].map(|k| {
-            let c = (p[k] - self.lo[k]) / self.cell;
-            if c > 0.0 {
-                c.min((self.dims[k] - 1) as f64) as i64 as usize
+        // Clamped in floating point first, so that the cast only truncates
+        // (the mapped array of saturating casts cost ~130 instructions per
+        // particle in callgrind, the broad phase's largest part). The same
+        // function places the faces, so index and query agree.
+        let c = (p - self.lo) * self.inv_cell;
+        let one = |x: f64, hi: f64| {
+            if x > 0.0 {
+                x.min(hi) as i64 as usize
             } else {
                 0
             }
-        })
+        };
+        [
+            one(c.x, self.max_index.x),
+            one(c.y, self.max_index.y),
+            one(c.z, self.max_index.z),
+        ]
     }
 
     /// Apply the wall impacts of the coming drift of length `dt` (see the

@@ -10,8 +10,9 @@ pub mod translation;
 pub use euler::{EulerAngles, euler_angles, quat_from_euler};
 
 use crate::error::{Error, Result};
-use crate::physics::ForceWorkspace;
-use crate::state::Cloud;
+use crate::physics::drag::ClassConstants;
+use crate::physics::{ForceWorkspace, Linearisation};
+use crate::state::{Cloud, Quat, Vec3};
 use rayon::prelude::*;
 
 /// Advance every particle by `dt` with the forces and torques in
@@ -48,46 +49,106 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
     } = cloud;
     let consts = &ws.class_constants;
     (
-        pos.par_iter_mut(),
-        vel.par_iter_mut(),
-        q.par_iter_mut(),
-        omega.par_iter_mut(),
-        force.par_iter(),
-        torque.par_iter(),
-        class.par_iter(),
-        ws.lin.par_iter(),
+        pos.par_chunks_mut(TASK),
+        vel.par_chunks_mut(TASK),
+        q.par_chunks_mut(TASK),
+        omega.par_chunks_mut(TASK),
+        force.par_chunks(TASK),
+        torque.par_chunks(TASK),
+        class.par_chunks(TASK),
+        ws.lin.par_chunks(TASK),
     )
         .into_par_iter()
-        // Tasks of >= 2048 particles (~120 us): smaller ones cost more in
-        // waking the other thread than they share (step_best bench).
-        .with_min_len(2048)
-        .try_for_each(|(x, v, qi, om, f, t, c, lin)| {
-            let cl = consts
-                .get(*c as usize)
-                .ok_or_else(|| Error::Runtime(format!("dynamics: unknown class {c}")))?;
-            let inertia = rotation::Inertia {
-                transverse: cl.inertia_transverse,
-                axial: cl.inertia_axial,
-                inv_transverse: cl.inv_inertia_transverse,
-                inv_axial: cl.inv_inertia_axial,
+        .try_for_each(|(x, v, q, om, f, t, c, lin)| {
+            let task = Task {
+                x,
+                v,
+                q,
+                om,
+                f,
+                t,
+                class: c,
+                lin,
             };
-            let q0 = *qi;
-            let (x1, v1) = translation::exponential_step(
-                *x,
-                *v,
-                *f,
-                rotation::axis(&q0),
-                lin.trans_par,
-                lin.trans_perp,
-                cl.inv_mass,
-                dt,
-            );
-            let (q1, w3) =
-                rotation::step(q0, *om, *t, lin.rot_transverse, lin.rot_axial, &inertia, dt);
-            *x = x1;
-            *v = v1;
-            *qi = q1;
-            *om = w3;
-            Ok(())
+            run_task(consts, task, dt)
         })
+}
+
+/// Particles per parallel task (~120 us): smaller ones cost more in waking
+/// the other thread than they share (step_best bench).
+const TASK: usize = 2048;
+
+/// One task's slices of the particle arrays (equal lengths, from the
+/// zipped chunks).
+struct Task<'a> {
+    x: &'a mut [Vec3],
+    v: &'a mut [Vec3],
+    q: &'a mut [Quat],
+    om: &'a mut [Vec3],
+    f: &'a [Vec3],
+    t: &'a [Vec3],
+    class: &'a [u32],
+    lin: &'a [Linearisation],
+}
+
+/// A task, compiled for AVX2 where the CPU has it (detected at run time;
+/// the same operations in the same order, so the same bits as the baseline
+/// path; callgrind: 20 % fewer instructions in the force stage, where it
+/// was first used).
+fn run_task(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
+        return unsafe { run_task_avx2(consts, task, dt) };
+    }
+    task_body(consts, task, dt)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_task_avx2(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
+    task_body(consts, task, dt)
+}
+
+#[inline(always)]
+fn task_body(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
+    let Task {
+        x,
+        v,
+        q,
+        om,
+        f,
+        t,
+        class,
+        lin,
+    } = task;
+    for k in 0..x.len() {
+        let c = class[k];
+        let cl = consts
+            .get(c as usize)
+            .ok_or_else(|| Error::Runtime(format!("dynamics: unknown class {c}")))?;
+        let inertia = rotation::Inertia {
+            transverse: cl.inertia_transverse,
+            axial: cl.inertia_axial,
+            inv_transverse: cl.inv_inertia_transverse,
+            inv_axial: cl.inv_inertia_axial,
+        };
+        let (l, q0) = (&lin[k], q[k]);
+        let (x1, v1) = translation::exponential_step(
+            x[k],
+            v[k],
+            f[k],
+            rotation::axis(&q0),
+            l.trans_par,
+            l.trans_perp,
+            cl.inv_mass,
+            dt,
+        );
+        let (q1, w1) = rotation::step(q0, om[k], t[k], l.rot_transverse, l.rot_axial, &inertia, dt);
+        x[k] = x1;
+        v[k] = v1;
+        q[k] = q1;
+        om[k] = w1;
+    }
+    Ok(())
 }

@@ -46,7 +46,7 @@ pub struct Inertia {
 /// The body z axis of `q` in the world frame, `q e_z` (the third column of
 /// its rotation matrix; 9 operations against nalgebra's general rotation of
 /// a vector, 27).
-#[inline]
+#[inline(always)]
 pub fn axis(q: &Quat) -> Vec3 {
     let (w, x, y, z) = (q.w, q.i, q.j, q.k);
     Vec3::new(
@@ -62,7 +62,7 @@ pub fn axis(q: &Quat) -> Vec3 {
 /// 1000 rad/s at dt = 1e-4 s) their Taylor series to theta^10, whose first
 /// omitted terms are below 1e-24 there, far under one ulp: no sqrt, no
 /// division, no libm call, and exact at rest.
-#[inline]
+#[inline(always)]
 fn half_angle(t2: f64) -> (f64, f64) {
     if t2 < 1e-2 {
         // cos(x/2) = sum (-1)^n x^2n / (4^n (2n)!),
@@ -91,7 +91,7 @@ fn half_angle(t2: f64) -> (f64, f64) {
 /// body-frame damping `c_t` (transverse), `c_a` (axial) of the
 /// linearisation about `omega_b`. Returns the new orientation and body
 /// angular velocity.
-#[inline]
+#[inline(always)]
 pub fn step(
     q0: Quat,
     omega_b: Vec3,

@@ -26,30 +26,33 @@
 use crate::state::Vec3;
 
 /// `(1 - e^-x)/x` for x >= 0 (series near 0).
-#[inline]
+#[inline(always)]
 pub fn phi1(x: f64) -> f64 {
     if x < 1e-3 {
-        1.0 - 0.5 * x + x * x / 6.0
+        1.0 - 0.5 * x + x * x * (1.0 / 6.0)
     } else {
         -(-x).exp_m1() / x
     }
 }
 
 /// `(x - 1 + e^-x)/x^2` for x >= 0 (series near 0).
-#[inline]
+#[inline(always)]
 pub fn phi2(x: f64) -> f64 {
     if x < 1e-3 {
-        0.5 - x / 6.0 + x * x / 24.0
+        0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0)
     } else {
         (x + (-x).exp_m1()) / (x * x)
     }
 }
 
 /// `(phi1(x), phi2(x))` with one exponential.
-#[inline]
+#[inline(always)]
 pub fn phi12(x: f64) -> (f64, f64) {
     if x < 1e-3 {
-        (1.0 - 0.5 * x + x * x / 6.0, 0.5 - x / 6.0 + x * x / 24.0)
+        (
+            1.0 - 0.5 * x + x * x * (1.0 / 6.0),
+            0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0),
+        )
     } else {
         let e = (-x).exp_m1();
         let inv = 1.0 / x;
@@ -60,7 +63,7 @@ pub fn phi12(x: f64) -> (f64, f64) {
 /// One exponential step for a particle of mass `1 / inv_mass`; returns the
 /// new (position, velocity).
 #[allow(clippy::too_many_arguments)]
-#[inline]
+#[inline(always)]
 pub fn exponential_step(
     x: Vec3,
     v: Vec3,

@@ -28,13 +28,18 @@ const N: usize = 1 << N_BITS;
 const DEGREE: usize = 6;
 /// Binary exponents served by the table: `-EXP_RANGE..EXP_RANGE`.
 const EXP_RANGE: i64 = 60;
+/// Length of the `(2^e)^p` table: the next power of two above 2 EXP_RANGE.
+const POW2_LEN: usize = 128;
+/// Lanes of [`FixedPow::pow_lanes`] (one 4-element cylinder).
+pub const LANES: usize = 4;
 
 /// The tables of `x^p` for one `p`.
 #[derive(Clone, Debug)]
 pub struct FixedPow {
     p: f64,
-    /// `(2^e)^p` for `e = -EXP_RANGE .. EXP_RANGE - 1`.
-    pow2: Vec<f64>,
+    /// `(2^e)^p` for `e = -EXP_RANGE .. EXP_RANGE - 1` (padded to a power
+    /// of two, so that a masked index needs no bounds check).
+    pow2: [f64; POW2_LEN],
     /// `c_i^p` and `1 / c_i` at the midpoints `c_i = 1 + (i + 1/2) / N`.
     mid_pow: [f64; N],
     mid: [f64; N],
@@ -45,9 +50,10 @@ pub struct FixedPow {
 
 impl FixedPow {
     pub fn new(p: f64) -> Self {
-        let pow2 = (-EXP_RANGE..EXP_RANGE)
-            .map(|e| 2f64.powi(e as i32).powf(p))
-            .collect();
+        let mut pow2 = [1.0; POW2_LEN];
+        for (t, e) in pow2.iter_mut().zip(-EXP_RANGE..EXP_RANGE) {
+            *t = 2f64.powi(e as i32).powf(p);
+        }
         let mut mid = [0.0; N];
         let mut mid_pow = [0.0; N];
         let mut inv_mid = [0.0; N];
@@ -89,6 +95,37 @@ impl FixedPow {
             1.0 + r * (b[0] + r * (b[1] + r * (b[2] + r * (b[3] + r * (b[4] + r * b[5])))));
         self.pow2[(e + EXP_RANGE) as usize] * self.mid_pow[i] * series
     }
+
+    /// [`Self::pow`] of `LANES` values, bit for bit: when every value is in
+    /// the table the lanes run branch-free side by side (the force stage's
+    /// four elements of a cylinder, which the compiler then vectorises),
+    /// otherwise lane by lane through `pow`.
+    #[inline(always)]
+    pub fn pow_lanes(&self, x: [f64; LANES]) -> [f64; LANES] {
+        let bits = x.map(f64::to_bits);
+        let mut in_table = true;
+        for b in bits {
+            let e = ((b >> 52) & 0x7ff) as i64 - 1023;
+            in_table &= b >> 63 == 0 && (-EXP_RANGE..EXP_RANGE).contains(&e);
+        }
+        if !in_table {
+            return x.map(|v| self.pow(v));
+        }
+        let b = &self.binom;
+        let mut out = [0.0; LANES];
+        for (o, bits) in out.iter_mut().zip(bits) {
+            // In the table: 0 <= e + EXP_RANGE < 2 EXP_RANGE <= POW2_LEN, so
+            // the mask changes nothing but proves the index in bounds.
+            let e = (((bits >> 52) & 0x7ff) as i64 - 1023 + EXP_RANGE) as usize & (POW2_LEN - 1);
+            let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
+            let i = ((bits >> (52 - N_BITS)) as usize) & (N - 1);
+            let r = (m - self.mid[i]) * self.inv_mid[i];
+            let series =
+                1.0 + r * (b[0] + r * (b[1] + r * (b[2] + r * (b[3] + r * (b[4] + r * b[5])))));
+            *o = self.pow2[e] * self.mid_pow[i] * series;
+        }
+        out
+    }
 }
 
 #[cfg(test)]
@@ -118,6 +155,28 @@ mod tests {
                 worst = worst.max((f.pow(x) / exact - 1.0).abs());
             }
             assert!(worst < 1e-15, "p = {p}: worst relative error {worst:e}");
+        }
+    }
+
+    /// The lanes give `pow`'s answers bit for bit, in the table and out of
+    /// it (a lane outside sends all four through `pow`).
+    #[test]
+    fn lanes_match_scalar() {
+        let f = FixedPow::new(0.687);
+        let mut rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(3);
+        for round in 0..10_000 {
+            let mut x = [0.0; LANES].map(|_| (30.0 * (rng.random::<f64>() - 0.5)).exp());
+            if round % 7 == 0 {
+                x[round % LANES] = [0.0, 1e-300, f64::INFINITY, -2.0][round % 4];
+            }
+            let lanes = f.pow_lanes(x);
+            for (l, v) in lanes.iter().zip(x) {
+                let s = f.pow(v);
+                assert!(
+                    l.to_bits() == s.to_bits() || (l.is_nan() && s.is_nan()),
+                    "{v}"
+                );
+            }
         }
     }
 

@@ -4,16 +4,12 @@
 //! recursive splitting of the particle and element arrays (safe disjoint
 //! slices, no allocation).
 
-use super::drag::{self, ClassConstants, GasState};
+use super::drag::{self, ClassConstants, GasLanes, LANES};
 use super::{ElementBeta, ElementDrag, ForceSettings, ForceWorkspace, GasSample, Linearisation};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
 
 const THIRD: f64 = 1.0 / 3.0;
-
-/// Elements per chunk of the element loop (see [`particle`]): the default
-/// 4-element cylinder is one chunk.
-const CHUNK: usize = 4;
 
 /// Particles per sequential leaf of the parallel split (~70 us of work:
 /// smaller leaves cost more in waking threads than they share, step_best
@@ -136,7 +132,7 @@ impl GasAt for &[GasSample] {
     fn len(&self) -> usize {
         <[GasSample]>::len(self)
     }
-    #[inline]
+    #[inline(always)]
     fn at(&self, e: usize, _: &[u32], _: &[Vec3]) -> GasSample {
         self[e]
     }
@@ -220,7 +216,27 @@ fn run<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     ra.and(rb)
 }
 
+/// One sequential leaf, with the element passes vectorised for AVX2 where
+/// the CPU has it (detected at run time, so that the binary stays the
+/// baseline x86-64 one of Debian's toolchain): the same operations in the
+/// same order on every lane, so both paths give the same bits.
 fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
+        return unsafe { leaf_avx2(ctx, out) };
+    }
+    leaf_body(ctx, out)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn leaf_avx2<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
+    leaf_body(ctx, out)
+}
+
+#[inline(always)]
+fn leaf_body<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     for k in 0..out.force.len() {
         let i = out.first + k;
         let cc = ctx
@@ -256,7 +272,9 @@ fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
 /// One particle: writes its force, torque and linearisation into `out`
 /// (in place: returning the 80-byte triple through a `Result` cost a
 /// store-forwarding stall per particle, 12 % of the stage in perf).
-#[inline]
+// Lane loops index several arrays side by side.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
 fn particle<G: GasAt>(
     ctx: &Ctx<G>,
     cc: &ClassConstants,
@@ -282,99 +300,128 @@ fn particle<G: GasAt>(
     let (mut b_par, mut b_perp, mut c_t) = (0.0, 0.0, 0.0);
     let mut sum_su = Vec3::zeros();
     let mut ratio = 0.0;
-    // The elements in chunks of CHUNK, each in passes: every element's gas
-    // and relative velocity, then every element's drag coefficients (long
-    // independent chains of sqrt, power and division, which the
-    // out-of-order core overlaps when they come one after another), then
-    // their forces and sums. One element at a time was latency-bound:
-    // measured 49 -> 44 ns per element (particle_step scene, 1 thread).
+    // The elements in chunks of LANES, each in passes over the lanes
+    // (structure of arrays, one lane per element): every element's gas and
+    // relative velocity, then every element's drag coefficients, then their
+    // forces; the sums last, element by element in order. The passes are
+    // branch-free over the lanes, so that the compiler runs the four
+    // elements of a cylinder side by side (with AVX2, see [`run`]), and
+    // their long sqrt -> power -> division chains overlap. One element at a
+    // time was latency-bound: measured 49 -> 44 ns per element (chunks,
+    // particle_step scene, 1 thread). A short chunk repeats its last element
+    // in the unused lanes, which the sums skip.
+    let oa = om.cross(&a);
     let mut base = 0;
     for (fes, bes) in elem_force
-        .chunks_mut(CHUNK)
-        .zip(elem_beta.chunks_mut(CHUNK))
+        .chunks_mut(LANES)
+        .zip(elem_beta.chunks_mut(LANES))
     {
         let m = fes.len();
-        let mut gs = [GasSample::at_rest(1.0, 1.0, Vec3::zeros()); CHUNK];
-        let mut ws = [Vec3::zeros(); CHUNK];
-        let mut wns = [0.0; CHUNK];
-        let mut res = [drag::Resistance {
-            par: 0.0,
-            perp: 0.0,
-            dlog: 0.0,
-        }; CHUNK];
+        let mut gas = GasLanes::default();
+        let mut u = [Vec3::zeros(); LANES];
+        let mut gp = [Vec3::zeros(); LANES];
+        let mut sj = [0.0; LANES];
         let mut bad = false;
-        for k in 0..m {
-            let j = base + k;
+        for k in 0..LANES {
+            let j = base + k.min(m - 1);
             let g = ctx.gas.at(g0 + j, ctx.elem_cell, ctx.elem_pos);
             bad |= !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0);
-            let sj = s0 + j as f64 * ds;
-            let w = g.u - (v + om.cross(&(sj * a)));
-            gs[k] = g;
-            ws[k] = w;
-            wns[k] = w.norm();
+            gas.alpha[k] = g.alpha;
+            gas.rho[k] = g.rho;
+            gas.mu[k] = g.mu;
+            u[k] = g.u;
+            gp[k] = g.grad_p;
+            sj[k] = s0 + j as f64 * ds;
         }
         if bad {
             let k = (0..m)
                 .find(|&k| {
-                    let g = &gs[k];
-                    !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0)
+                    let (al, r, mu) = (gas.alpha[k], gas.rho[k], gas.mu[k]);
+                    !(al > 0.0 && al <= 1.0 && r > 0.0 && mu > 0.0)
                 })
                 .unwrap_or(0);
-            let g = &gs[k];
             return Err(Error::Runtime(format!(
                 "particle {} element {}: gas sample alpha = {}, rho = {}, mu = {}; \
                  expected 0 < alpha <= 1, rho > 0, mu > 0",
                 ctx.id[i],
                 base + k,
-                g.alpha,
-                g.rho,
-                g.mu
+                gas.alpha[k],
+                gas.rho[k],
+                gas.mu[k]
             )));
         }
-        for k in 0..m {
-            let g = &gs[k];
-            let state = GasState::new(g.alpha, g.rho, g.mu);
-            res[k] = drag::resistance(s.drag_model, cc, &state, wns[k]);
+        // Relative velocity w = u - (v + omega x (s a)) and its norm.
+        let (mut wx, mut wy, mut wz, mut wn) =
+            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for k in 0..LANES {
+            gas.inv_nu[k] = gas.rho[k] / gas.mu[k];
+            wx[k] = u[k].x - (v.x + sj[k] * oa.x);
+            wy[k] = u[k].y - (v.y + sj[k] * oa.y);
+            wz[k] = u[k].z - (v.z + sj[k] * oa.z);
+            wn[k] = (wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]).sqrt();
+        }
+        let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
+        // Element drag kt w + (kp - kt)(w . a) a, the pressure part, and the
+        // scalar coefficient along w.
+        let (mut kp, mut kt) = ([0.0; LANES], [0.0; LANES]);
+        for k in 0..LANES {
+            kp[k] = res.par[k] * inv_n;
+            kt[k] = res.perp[k] * inv_n;
+        }
+        if iso {
+            for k in 0..LANES {
+                let mean = (kp[k] + 2.0 * kt[k]) * THIRD;
+                kp[k] = mean;
+                kt[k] = mean;
+            }
+        }
+        let (mut fx, mut fy, mut fz, mut eff) =
+            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+        for k in 0..LANES {
+            let wa = wx[k] * a.x + wy[k] * a.y + wz[k] * a.z;
+            let along = (kp[k] - kt[k]) * wa;
+            fx[k] = kt[k] * wx[k] + along * a.x;
+            fy[k] = kt[k] * wy[k] + along * a.y;
+            fz[k] = kt[k] * wz[k] + along * a.z;
+            // f_drag . w / |w|^2, expanded (kt w + (kp - kt) wa a) . w; the
+            // orientation average at w = 0.
+            let w2 = wn[k] * wn[k];
+            eff[k] = if wn[k] > 0.0 {
+                kt[k] + (kp[k] - kt[k]) * (wa * wa) / w2
+            } else {
+                (kp[k] + 2.0 * kt[k]) / 3.0
+            };
+        }
+        if s.pressure_gradient {
+            for k in 0..LANES {
+                fx[k] -= cc.element_volume * gp[k].x;
+                fy[k] -= cc.element_volume * gp[k].y;
+                fz[k] -= cc.element_volume * gp[k].z;
+            }
+        } else if s.buoyancy {
+            for k in 0..LANES {
+                let b = gas.rho[k] * cc.element_volume;
+                fx[k] -= b * ctx.gravity.x;
+                fy[k] -= b * ctx.gravity.y;
+                fz[k] -= b * ctx.gravity.z;
+            }
         }
         for (k, (fe, be)) in fes.iter_mut().zip(bes.iter_mut()).enumerate() {
-            let (g, w, wn, res) = (&gs[k], ws[k], wns[k], res[k]);
-            let sj = s0 + (base + k) as f64 * ds;
-            let rj = sj * a;
-            let (mut kp, mut kt) = (res.par * inv_n, res.perp * inv_n);
-            if iso {
-                let m = (kp + 2.0 * kt) * THIRD;
-                kp = m;
-                kt = m;
-            }
-            let wa = w.dot(&a);
-            let f_drag = kt * w + (kp - kt) * wa * a;
-            let f_gas = if s.pressure_gradient {
-                f_drag - cc.element_volume * g.grad_p
-            } else if s.buoyancy {
-                f_drag - (g.rho * cc.element_volume) * ctx.gravity
-            } else {
-                f_drag
-            };
+            let f_gas = Vec3::new(fx[k], fy[k], fz[k]);
             *fe = f_gas;
-            let eff = if wn > 0.0 {
-                // f_drag . w / |w|^2, expanded (kt w + (kp - kt) wa a) . w.
-                kt + (kp - kt) * (wa * wa) / (wn * wn)
-            } else {
-                (kp + 2.0 * kt) / 3.0
-            };
             *be = ElementBeta {
-                par: kp,
-                perp: kt,
-                eff,
+                par: kp[k],
+                perp: kt[k],
+                eff: eff[k],
             };
             f += f_gas;
-            t += rj.cross(&f_gas);
-            let lin = 1.0 + res.dlog;
-            b_par += kp * lin;
-            b_perp += kt * lin;
-            c_t += kt * lin * sj * sj;
-            sum_su += sj * g.u;
-            ratio += res.perp * cc.inv_stokes_perp;
+            t += (sj[k] * a).cross(&f_gas);
+            let lin = 1.0 + res.dlog[k];
+            b_par += kp[k] * lin;
+            b_perp += kt[k] * lin;
+            c_t += kt[k] * lin * sj[k] * sj[k];
+            sum_su += sj[k] * u[k];
+            ratio += res.perp[k] * cc.inv_stokes_perp;
         }
         base += m;
     }

@@ -41,7 +41,7 @@
 //! (factor 1/Phi^2 on the viscous part), as large in relative terms as the
 //! original's jump for spheres at high Re; none for spheres (Phi = 1).
 
-use super::GasState;
+use super::{GasLanes, GasState, LANES};
 use crate::physics::fixed_pow::FixedPow;
 use std::sync::LazyLock;
 
@@ -111,6 +111,50 @@ pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
             (c.newton * ag * gas.rho * w * void, 1.0)
         }
     }
+}
+
+/// [`beta`] of `LANES` elements side by side, bit for bit, when all are in
+/// the dilute (Wen-Yu, `alpha_g >= 0.8`) branch below `alpha_g Re = 1000`;
+/// `None` otherwise (the caller then takes them one by one).
+// Lane loops index several arrays side by side.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub fn beta_lanes(
+    c: &Constants,
+    gas: &GasLanes,
+    w: [f64; LANES],
+) -> Option<([f64; LANES], [f64; LANES])> {
+    let mut re_g = [0.0; LANES];
+    let mut wen_yu = true;
+    for k in 0..LANES {
+        re_g[k] = gas.alpha[k] * c.d * w[k] * gas.inv_nu[k];
+        wen_yu &= gas.alpha[k] >= 0.8 && re_g[k] < 1000.0;
+    }
+    if !wen_yu {
+        return None;
+    }
+    // alpha_g^-2.65, exactly 1 in the dilute limit as in `beta`.
+    let void = if gas.alpha.iter().all(|&a| a >= 1.0) {
+        [1.0; LANES]
+    } else {
+        let p = VOID_POW.pow_lanes(gas.alpha);
+        let mut v = [1.0; LANES];
+        for k in 0..LANES {
+            if gas.alpha[k] < 1.0 {
+                v[k] = p[k];
+            }
+        }
+        v
+    };
+    let pw = RE_POW.pow_lanes(re_g);
+    let (mut b, mut dlog) = ([0.0; LANES], [0.0; LANES]);
+    for k in 0..LANES {
+        let t = 0.15 * pw[k];
+        let one_t = 1.0 + t;
+        b[k] = c.stokes * gas.mu[k] * void[k] * one_t;
+        dlog[k] = 0.687 * t / one_t;
+    }
+    Some((b, dlog))
 }
 
 #[cfg(test)]

@@ -27,7 +27,7 @@
 //! the `sin alpha cos alpha` law (exact in Stokes flow, a good fit at finite Re:
 //! Sanjeevi, Kuipers & Padding, Int. J. Multiphase Flow 106 (2018) 325).
 
-use super::{GasState, Resistance, sphere_area};
+use super::{GasLanes, GasState, LANES, Resistance, ResistanceLanes, sphere_area};
 use std::f64::consts::PI;
 
 /// `C_D Re = a + b sqrt(Re) + c Re` for the two principal orientations.
@@ -131,6 +131,28 @@ pub fn split(c: &Coefficients, re: f64) -> (f64, f64) {
     let (r_par, r_perp, _, _) = c.cd_re(re);
     let norm = 3.0 / (r_par + 2.0 * r_perp);
     (r_par * norm, r_perp * norm)
+}
+
+/// [`resistance`] of `LANES` elements side by side, bit for bit.
+// Lane loops index several arrays side by side.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub fn resistance_lanes(
+    c: &Coefficients,
+    d_v: f64,
+    gas: &GasLanes,
+    w: [f64; LANES],
+) -> ResistanceLanes {
+    let mut r = ResistanceLanes::default();
+    for k in 0..LANES {
+        let re = d_v * w[k] * gas.inv_nu[k];
+        let (r_par, r_perp, k_par, k_perp) = c.cd_re(re);
+        let scale = 0.125 * PI * gas.mu[k] * d_v;
+        r.par[k] = scale * r_par;
+        r.perp[k] = scale * r_perp;
+        r.dlog[k] = (k_par + 2.0 * k_perp) / 3.0;
+    }
+    r
 }
 
 #[cfg(test)]

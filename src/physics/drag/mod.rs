@@ -193,6 +193,82 @@ impl Shape {
     }
 }
 
+/// Lanes of the side-by-side evaluation ([`resistance_lanes`]).
+pub use crate::physics::fixed_pow::LANES;
+
+/// The gas of `LANES` elements side by side (structure of arrays).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct GasLanes {
+    pub alpha: [f64; LANES],
+    pub rho: [f64; LANES],
+    pub mu: [f64; LANES],
+    pub inv_nu: [f64; LANES],
+}
+
+impl GasLanes {
+    #[inline(always)]
+    pub fn lane(&self, k: usize) -> GasState {
+        GasState {
+            alpha: self.alpha[k],
+            rho: self.rho[k],
+            mu: self.mu[k],
+            inv_nu: self.inv_nu[k],
+        }
+    }
+}
+
+/// [`Resistance`] of `LANES` elements side by side.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ResistanceLanes {
+    pub par: [f64; LANES],
+    pub perp: [f64; LANES],
+    pub dlog: [f64; LANES],
+}
+
+/// [`resistance`] of `LANES` elements, bit for bit: Gidaspow's dilute
+/// branch and Hoelzer-Sommerfeld branch-free side by side (so that the
+/// compiler vectorises the four elements of a cylinder), any other case
+/// lane by lane.
+// Lane loops index several arrays side by side.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+pub fn resistance_lanes(
+    model: DragModelName,
+    cc: &ClassConstants,
+    gas: &GasLanes,
+    w: [f64; LANES],
+) -> ResistanceLanes {
+    match model {
+        DragModelName::Gidaspow => {
+            if let Some((beta, dlog)) = gidaspow::beta_lanes(&cc.gidaspow, gas, w) {
+                let mut r = ResistanceLanes {
+                    dlog,
+                    ..Default::default()
+                };
+                for k in 0..LANES {
+                    let re = cc.d_v * w[k] * gas.inv_nu[k];
+                    let (s_par, s_perp) = hoelzer_sommerfeld::split(&cc.hs, re);
+                    r.par[k] = beta[k] * s_par;
+                    r.perp[k] = beta[k] * s_perp;
+                }
+                return r;
+            }
+        }
+        DragModelName::HoelzerSommerfeld => {
+            return hoelzer_sommerfeld::resistance_lanes(&cc.hs, cc.d_v, gas, w);
+        }
+        DragModelName::DiFelice | DragModelName::Stokes => {}
+    }
+    let mut r = ResistanceLanes::default();
+    for k in 0..LANES {
+        let one = resistance(model, cc, &gas.lane(k), w[k]);
+        r.par[k] = one.par;
+        r.perp[k] = one.perp;
+        r.dlog[k] = one.dlog;
+    }
+    r
+}
+
 /// Whole-body resistance of the chosen model at relative speed `w` (m/s).
 #[inline(always)]
 pub fn resistance(model: DragModelName, cc: &ClassConstants, gas: &GasState, w: f64) -> Resistance {
