@@ -780,6 +780,54 @@ fn locate_range(
         );
         return Ok(a? + b?);
     }
+    locate_leaf(ctx, first, elem_first, cell, elem_cell, elem_pos)
+}
+
+/// One sequential leaf of [`locate_range`], in the AVX2 build where the CPU
+/// has it ([`crate::simd`]).
+fn locate_leaf(
+    ctx: &LocateCtx,
+    first: usize,
+    elem_first: usize,
+    cell: &mut [u32],
+    elem_cell: &mut [u32],
+    elem_pos: &mut [Vec3],
+) -> Result<usize> {
+    #[cfg(target_arch = "x86_64")]
+    if crate::simd::avx2() {
+        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
+        return unsafe { locate_leaf_avx2(ctx, first, elem_first, cell, elem_cell, elem_pos) };
+    }
+    locate_leaf_body(ctx, first, elem_first, cell, elem_cell, elem_pos)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn locate_leaf_avx2(
+    ctx: &LocateCtx,
+    first: usize,
+    elem_first: usize,
+    cell: &mut [u32],
+    elem_cell: &mut [u32],
+    elem_pos: &mut [Vec3],
+) -> Result<usize> {
+    locate_leaf_body(ctx, first, elem_first, cell, elem_cell, elem_pos)
+}
+
+#[inline(always)]
+fn locate_leaf_body(
+    ctx: &LocateCtx,
+    first: usize,
+    elem_first: usize,
+    cell: &mut [u32],
+    elem_cell: &mut [u32],
+    elem_pos: &mut [Vec3],
+) -> Result<usize> {
+    let layout = |i: usize| {
+        Error::Runtime(format!(
+            "locate: elements of particle {i} are not contiguous in particle order"
+        ))
+    };
     let mesh = ctx.mesh;
     let mut lost = 0;
     for (k, ci) in cell.iter_mut().enumerate() {
@@ -799,11 +847,12 @@ fn locate_range(
         else {
             return Err(layout(i));
         };
-        let a = ctx.q[i] * Vec3::z();
+        let a = crate::dynamics::rotation::axis(&ctx.q[i]);
+        let (s0, ds) =
+            crate::physics::elements::offset_steps(cl.length, 1.0 / cl.n_elements.max(1) as f64);
         let centroid_cell = *ci;
         for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
-            *ep = ctx.pos[i]
-                + crate::physics::elements::element_offset(cl.length, cl.n_elements, j) * a;
+            *ep = ctx.pos[i] + (s0 + j as f64 * ds) * a;
             let hint = if *ec != u32::MAX {
                 Some(*ec)
             } else {

@@ -134,7 +134,7 @@ impl Cloud {
     }
     /// Unit axis vector of particle i in the world frame.
     pub fn axis(&self, i: usize) -> Vec3 {
-        self.q[i] * Vec3::z()
+        crate::dynamics::rotation::axis(&self.q[i])
     }
     pub fn omega_world(&self, i: usize) -> Vec3 {
         self.q[i] * self.omega[i]

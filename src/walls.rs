@@ -112,6 +112,17 @@ pub struct WallStats {
     pub sticking: u64,
 }
 
+impl WallStats {
+    /// The counters of both.
+    pub fn sum(self, b: WallStats) -> WallStats {
+        WallStats {
+            hits: self.hits + b.hits,
+            overlaps: self.overlaps + b.overlaps,
+            sticking: self.sticking + b.sticking,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug)]
 struct Face {
     normal: Vec3,
@@ -122,6 +133,12 @@ struct Face {
     /// In-plane tolerance of the containment test (m).
     tol: f64,
 }
+
+/// Particles per parallel task of [`WallSet::run`]: most leave at the
+/// broad phase (tens of ns), and tasks of 2048 (~60 us) keep the cost of
+/// waking the other thread below the work (with 512, 2 threads were no
+/// faster than 1 at 1e4 cylinders; step_best bench).
+const WALL_TASK: usize = 2048;
 
 /// Wall faces and infinite planes with their spatial index.
 #[derive(Clone, Debug, Default)]
@@ -402,28 +419,78 @@ impl WallSet {
             class,
             ..
         } = cloud;
-        // Most particles leave at the broad phase (tens of ns): tasks of at
-        // least 2048 (~60 us) keep the cost of waking the other thread
-        // below the work (with 512, 2 threads were no faster than 1 at 1e4
-        // cylinders; step_best bench).
-        vel.par_iter_mut()
-            .zip(omega.par_iter_mut())
-            .enumerate()
-            .with_min_len(2048)
-            .map(|(i, (v, w))| {
-                let shape = &this.shapes[class[i] as usize];
-                if this.planes.is_empty()
-                    && this.far_from_faces(shape.bounding_radius(), &pos[i], v, w.norm(), dt)
-                {
-                    return WallStats::default();
-                }
-                this.particle(shape, &pos[i], &q[i], v, w, dt, &law)
-            })
-            .reduce(WallStats::default, |a, b| WallStats {
-                hits: a.hits + b.hits,
-                overlaps: a.overlaps + b.overlaps,
-                sticking: a.sticking + b.sticking,
-            })
+        (
+            vel.par_chunks_mut(WALL_TASK),
+            omega.par_chunks_mut(WALL_TASK),
+            pos.par_chunks(WALL_TASK),
+            q.par_chunks(WALL_TASK),
+            class.par_chunks(WALL_TASK),
+        )
+            .into_par_iter()
+            .map(|(v, w, x, q, c)| this.task(&law, dt, v, w, x, q, c))
+            .reduce(WallStats::default, WallStats::sum)
+    }
+
+    /// One task of [`Self::run`], in the AVX2 build where the CPU has it
+    /// ([`crate::simd`]).
+    #[allow(clippy::too_many_arguments)]
+    fn task(
+        &self,
+        law: &ImpactLaw,
+        dt: f64,
+        v: &mut [Vec3],
+        w: &mut [Vec3],
+        x: &[Vec3],
+        q: &[crate::state::Quat],
+        class: &[u32],
+    ) -> WallStats {
+        #[cfg(target_arch = "x86_64")]
+        if crate::simd::avx2() {
+            // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
+            return unsafe { self.task_avx2(law, dt, v, w, x, q, class) };
+        }
+        self.task_body(law, dt, v, w, x, q, class)
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[allow(clippy::too_many_arguments)]
+    fn task_avx2(
+        &self,
+        law: &ImpactLaw,
+        dt: f64,
+        v: &mut [Vec3],
+        w: &mut [Vec3],
+        x: &[Vec3],
+        q: &[crate::state::Quat],
+        class: &[u32],
+    ) -> WallStats {
+        self.task_body(law, dt, v, w, x, q, class)
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn task_body(
+        &self,
+        law: &ImpactLaw,
+        dt: f64,
+        v: &mut [Vec3],
+        w: &mut [Vec3],
+        x: &[Vec3],
+        q: &[crate::state::Quat],
+        class: &[u32],
+    ) -> WallStats {
+        let mut stats = WallStats::default();
+        for k in 0..v.len() {
+            let shape = &self.shapes[class[k] as usize];
+            if self.planes.is_empty()
+                && self.far_from_faces(shape.bounding_radius(), &x[k], &v[k], w[k].norm(), dt)
+            {
+                continue;
+            }
+            stats = stats.sum(self.particle(shape, &x[k], &q[k], &mut v[k], &mut w[k], dt, law));
+        }
+        stats
     }
 
     #[allow(clippy::too_many_arguments)]

@@ -253,15 +253,25 @@ impl Mesh {
     /// The walk is given [`LOCATE_WALK_STEPS`] steps: a grid query costs
     /// about as much as one or two walk steps (benches/locate.rs), so a hint
     /// many cells away is better answered by the grid.
-    #[inline]
+    #[inline(always)]
     pub fn locate(&self, p: &Vec3, hint: Option<u32>) -> Option<u32> {
-        if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells) {
-            if self.inner[h as usize].contains(p) {
-                return Some(h);
-            }
-            if let Some(c) = self.walk(p, h, LOCATE_WALK_STEPS) {
-                return Some(c);
-            }
+        // The inner-box answer inline (most elements stay in their cell),
+        // the rest out of line.
+        if let Some(h) = hint
+            && let Some(b) = self.inner.get(h as usize)
+            && b.contains(p)
+        {
+            return Some(h);
+        }
+        self.locate_slow(p, hint)
+    }
+
+    #[inline(never)]
+    fn locate_slow(&self, p: &Vec3, hint: Option<u32>) -> Option<u32> {
+        if let Some(h) = hint.filter(|&h| (h as usize) < self.n_cells)
+            && let Some(c) = self.walk(p, h, LOCATE_WALK_STEPS)
+        {
+            return Some(c);
         }
         self.locate_indexed(p)
     }

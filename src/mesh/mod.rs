@@ -40,8 +40,16 @@ impl Aabb {
         self.max = self.max.sup(p);
     }
     /// Inside or on the box.
+    #[inline(always)]
     pub fn contains(&self, p: &Vec3) -> bool {
-        (0..3).all(|i| p[i] >= self.min[i] && p[i] <= self.max[i])
+        // Non-short-circuit `&`: six comparisons and one branch (the locate
+        // stage's fast path, several times per particle and step).
+        (p.x >= self.min.x)
+            & (p.x <= self.max.x)
+            & (p.y >= self.min.y)
+            & (p.y <= self.max.y)
+            & (p.z >= self.min.z)
+            & (p.z <= self.max.z)
     }
     pub fn extent(&self) -> Vec3 {
         self.max - self.min

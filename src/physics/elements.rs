@@ -22,3 +22,14 @@ pub const DEFAULT_ELEMENTS: usize = 4;
 pub fn element_offset(length: f64, n: usize, j: usize) -> f64 {
     length * ((j as f64 + 0.5) / n as f64 - 0.5)
 }
+
+/// The same midpoints as `s0 + j ds` (to rounding): `(s0, ds)` for a
+/// cylinder of length `length` and `inv_n = 1 / n` elements. The per-step
+/// stages (locate's element positions, the force stage's lever arms) use
+/// this one form, so that the arms are the positions' own offsets, and it
+/// spares the division per element of [`element_offset`].
+#[inline(always)]
+pub fn offset_steps(length: f64, inv_n: f64) -> (f64, f64) {
+    let ds = length * inv_n;
+    (0.5 * (ds - length), ds)
+}

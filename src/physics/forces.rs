@@ -286,14 +286,14 @@ fn particle<G: GasAt>(
 ) -> Result<()> {
     let s = ctx.settings;
     let q = ctx.q[i];
-    let a = q * Vec3::z();
+    let a = crate::dynamics::rotation::axis(&q);
     let om = q * ctx.omega[i];
     let v = ctx.vel[i];
     let n = cc.n_elements;
     let inv_n = cc.inv_n;
-    // Element centres s_j = L ((j + 1/2)/N - 1/2), as ParticleClass::element_offsets.
-    let ds = cc.length * inv_n;
-    let s0 = 0.5 * (ds - cc.length);
+    // Element centres s_j = L ((j + 1/2)/N - 1/2) as s0 + j ds, the locate
+    // stage's element positions.
+    let (s0, ds) = super::elements::offset_steps(cc.length, inv_n);
     let iso = s.element_drag == ElementDrag::Isotropic;
     let mut f = Vec3::zeros();
     let mut t = Vec3::zeros();
