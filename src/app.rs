@@ -488,6 +488,8 @@ fn run_frozen(case: &Path, opts: &RunOptions) -> Result<()> {
     let n_steps = ((run.end_time - t_start) / run.delta_t).round() as u64;
     let write_every = ((run.write_interval / run.delta_t).round() as u64).max(1);
     let start_step = (t_start / run.delta_t).round() as u64;
+    // A frozen gas receives nothing: no step needs the element forces.
+    engine.keep_element_forces = false;
     for k in 1..=n_steps {
         engine.step(run.delta_t)?;
         engine.time = (start_step + k) as f64 * run.delta_t;

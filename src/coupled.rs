@@ -227,6 +227,9 @@ pub fn advance_coupling_step(
     engine.times.exchange += t_load.elapsed();
     let dt = info.coupling_dt / sub_steps as f64;
     for k in 1..=sub_steps {
+        // The deposit below reads the element forces of the last sub-step
+        // only.
+        engine.keep_element_forces = k == sub_steps;
         engine.step(dt)?;
         engine.time = info.time + k as f64 * dt;
     }

@@ -151,6 +151,15 @@ pub struct Engine {
     /// Solids stress for dense beds (`solidsStress` of the case dictionary),
     /// added to the particle forces every step; None when off.
     pub solids_stress: Option<crate::physics::solids_stress::SolidsStress>,
+    /// Whether the next steps keep each element's force and drag
+    /// coefficient (`cloud.elem_force`, `ForceWorkspace::elem_beta`) for
+    /// [`Engine::deposit`]. Only the deposit reads them, so the coupling
+    /// loop keeps them on the last sub-step of a coupling step alone and a
+    /// frozen-gas run never: 48 bytes per element and step not written.
+    /// True by default (every step keeps them).
+    pub keep_element_forces: bool,
+    /// Whether the last step kept them (checked by the deposit).
+    elements_kept: bool,
     // Reusable per-step buffers (sized once: no allocation inside a step).
     forces: ForceWorkspace,
     samples: Vec<GasSample>,
@@ -344,6 +353,8 @@ impl Engine {
             last_collisions: CollisionStats::default(),
             last_walls: WallStats::default(),
             solids_stress: None,
+            keep_element_forces: true,
+            elements_kept: false,
             forces: ForceWorkspace::new(),
             samples: Vec::new(),
             elem_fluct: Vec::new(),
@@ -391,7 +402,9 @@ impl Engine {
     pub fn step(&mut self, dt: f64) -> Result<()> {
         stage!(self.times.locate, self.locate())?;
         stage!(self.times.gather, self.gather(dt))?;
+        self.forces.skip_elements = !self.keep_element_forces;
         stage!(self.times.forces, self.forces())?;
+        self.elements_kept = self.keep_element_forces;
         if let (Some(ss), Some(mesh)) = (self.solids_stress.as_mut(), self.mesh.as_ref()) {
             stage!(
                 self.times.forces,
@@ -656,6 +669,13 @@ impl Engine {
         turbulent: bool,
         out: &mut CellFields,
     ) -> Result<DepositStats> {
+        if !self.elements_kept {
+            return Err(Error::Runtime(
+                "deposit: the last particle step did not keep the element forces \
+                 (set Engine::keep_element_forces before the step that precedes a deposit)"
+                    .into(),
+            ));
+        }
         let start = Instant::now();
         // The drag alone: elem_force minus the pressure (or buoyancy) part,
         // which the gas carries itself through -alpha grad p in Eq. 2.
@@ -852,7 +872,7 @@ fn locate_leaf_body(
             crate::physics::elements::offset_steps(cl.length, 1.0 / cl.n_elements.max(1) as f64);
         let centroid_cell = *ci;
         for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
-            *ep = ctx.pos[i] + (s0 + j as f64 * ds) * a;
+            *ep = ctx.pos[i] + (s0 + f64::from(j as u32) * ds) * a;
             let hint = if *ec != u32::MAX {
                 Some(*ec)
             } else {

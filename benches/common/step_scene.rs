@@ -6,6 +6,8 @@
 //! orientations, at rest or (`spin`) tumbling with random angular
 //! velocities up to 20 rad/s per axis. In the uniform gas a straight
 //! cylinder feels no torque, so without `spin` the cylinders do not turn.
+//! The steps do not keep the element forces (only a deposit reads them,
+//! [`Engine::keep_element_forces`]) unless `CYLFLOW_BENCH_KEEP=1`.
 
 use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
@@ -98,7 +100,7 @@ pub fn engine(n: usize, spin: bool) -> Engine {
         0.0,
         1.5e-5,
     ));
-    Engine::new(
+    let mut e = Engine::new(
         EngineSetup::frozen(
             cloud,
             mesh,
@@ -108,5 +110,14 @@ pub fn engine(n: usize, spin: bool) -> Engine {
         )
         .expect("setup"),
     )
-    .expect("engine")
+    .expect("engine");
+    e.keep_element_forces = keep_element_forces();
+    e
+}
+
+/// `CYLFLOW_BENCH_KEEP=1`: every step keeps the element forces, as the
+/// last sub-step of a coupling step does (the deposit reads them); by
+/// default the steps do not, as the other sub-steps and frozen-gas runs.
+pub fn keep_element_forces() -> bool {
+    std::env::var("CYLFLOW_BENCH_KEEP").is_ok_and(|v| v == "1")
 }

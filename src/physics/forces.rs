@@ -82,6 +82,7 @@ pub fn compute_forces_at<G: GasAt>(
         cc: &ws.class_constants,
         settings,
         gravity,
+        store_elements: !ws.skip_elements,
     };
     let out = Out {
         first: 0,
@@ -151,6 +152,7 @@ struct Ctx<'a, G> {
     cc: &'a [ClassConstants],
     settings: &'a ForceSettings,
     gravity: Vec3,
+    store_elements: bool,
 }
 
 struct Out<'a> {
@@ -296,7 +298,7 @@ fn particle<G: GasAt>(
     let (s0, ds) = super::elements::offset_steps(cc.length, inv_n);
     let iso = s.element_drag == ElementDrag::Isotropic;
     let mut f = Vec3::zeros();
-    let mut t = Vec3::zeros();
+    let mut sf = Vec3::zeros();
     let (mut b_par, mut b_perp, mut c_t) = (0.0, 0.0, 0.0);
     let mut sum_su = Vec3::zeros();
     let mut ratio = 0.0;
@@ -331,7 +333,9 @@ fn particle<G: GasAt>(
             gas.mu[k] = g.mu;
             u[k] = g.u;
             gp[k] = g.grad_p;
-            sj[k] = s0 + j as f64 * ds;
+            // Through u32: usize -> f64 is a dozen instructions on x86-64
+            // (no unsigned conversion), u32 -> f64 one; same value.
+            sj[k] = s0 + f64::from(j as u32) * ds;
         }
         if bad {
             let k = (0..m)
@@ -375,22 +379,14 @@ fn particle<G: GasAt>(
                 kt[k] = mean;
             }
         }
-        let (mut fx, mut fy, mut fz, mut eff) =
+        let (mut fx, mut fy, mut fz, mut wa) =
             ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for k in 0..LANES {
-            let wa = wx[k] * a.x + wy[k] * a.y + wz[k] * a.z;
-            let along = (kp[k] - kt[k]) * wa;
+            wa[k] = wx[k] * a.x + wy[k] * a.y + wz[k] * a.z;
+            let along = (kp[k] - kt[k]) * wa[k];
             fx[k] = kt[k] * wx[k] + along * a.x;
             fy[k] = kt[k] * wy[k] + along * a.y;
             fz[k] = kt[k] * wz[k] + along * a.z;
-            // f_drag . w / |w|^2, expanded (kt w + (kp - kt) wa a) . w; the
-            // orientation average at w = 0.
-            let w2 = wn[k] * wn[k];
-            eff[k] = if wn[k] > 0.0 {
-                kt[k] + (kp[k] - kt[k]) * (wa * wa) / w2
-            } else {
-                (kp[k] + 2.0 * kt[k]) / 3.0
-            };
         }
         if s.pressure_gradient {
             for k in 0..LANES {
@@ -406,16 +402,29 @@ fn particle<G: GasAt>(
                 fz[k] -= b * ctx.gravity.z;
             }
         }
-        for (k, (fe, be)) in fes.iter_mut().zip(bes.iter_mut()).enumerate() {
+        if ctx.store_elements {
+            for (k, (fe, be)) in fes.iter_mut().zip(bes.iter_mut()).enumerate() {
+                *fe = Vec3::new(fx[k], fy[k], fz[k]);
+                // f_drag . w / |w|^2, expanded (kt w + (kp - kt) wa a) . w;
+                // the orientation average at w = 0.
+                let eff = if wn[k] > 0.0 {
+                    kt[k] + (kp[k] - kt[k]) * (wa[k] * wa[k]) / (wn[k] * wn[k])
+                } else {
+                    (kp[k] + 2.0 * kt[k]) / 3.0
+                };
+                *be = ElementBeta {
+                    par: kp[k],
+                    perp: kt[k],
+                    eff,
+                };
+            }
+        }
+        for k in 0..m {
             let f_gas = Vec3::new(fx[k], fy[k], fz[k]);
-            *fe = f_gas;
-            *be = ElementBeta {
-                par: kp[k],
-                perp: kt[k],
-                eff: eff[k],
-            };
             f += f_gas;
-            t += (sj[k] * a).cross(&f_gas);
+            // Torque about the centroid, sum of (s_j a) x f_j = a x sum s_j f_j:
+            // one cross product per particle instead of one per element.
+            sf += sj[k] * f_gas;
             let lin = 1.0 + res.dlog[k];
             b_par += kp[k] * lin;
             b_perp += kt[k] * lin;
@@ -426,6 +435,7 @@ fn particle<G: GasAt>(
         base += m;
     }
     f += cc.mass * ctx.gravity;
+    let mut t = a.cross(&sf);
     let mut c_a = 0.0;
     if s.rotational_resistance && n > 0 {
         // Element-average of (model K_perp)/(Stokes K_perp / mu): the factor f

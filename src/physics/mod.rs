@@ -293,6 +293,12 @@ pub struct ForceWorkspace {
     pub lin: Vec<Linearisation>,
     /// Per particle class.
     pub class_constants: Vec<ClassConstants>,
+    /// Leave `cloud.elem_force` and `elem_beta` as they are (the sums,
+    /// torques and linearisation are computed all the same): only the
+    /// deposit into the gas reads them, once per coupling step, so the
+    /// sub-steps between deposits and frozen-gas runs need not store 48
+    /// bytes per element (see [`crate::pipeline::Engine::keep_element_forces`]).
+    pub skip_elements: bool,
 }
 
 impl ForceWorkspace {
