@@ -33,6 +33,7 @@ pub mod exchange;
 pub mod foam;
 pub mod gas;
 pub mod injection;
+pub mod lanes;
 pub mod mesh;
 pub mod output;
 pub mod physics;

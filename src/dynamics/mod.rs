@@ -10,6 +10,7 @@ pub mod translation;
 pub use euler::{EulerAngles, euler_angles, quat_from_euler};
 
 use crate::error::{Error, Result};
+use crate::lanes::{F, Q, V3};
 use crate::physics::drag::ClassConstants;
 use crate::physics::{ForceWorkspace, Linearisation};
 use crate::state::{Cloud, Quat, Vec3};
@@ -122,11 +123,66 @@ fn task_body(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
         class,
         lin,
     } = task;
-    for k in 0..x.len() {
-        let c = class[k];
-        let cl = consts
-            .get(c as usize)
-            .ok_or_else(|| Error::Runtime(format!("dynamics: unknown class {c}")))?;
+    // Groups of LANES particles side by side (crate::lanes: the rotation
+    // step is one long dependency chain per particle), the rest one by one;
+    // a particle gets the same bits either way.
+    let n = x.len();
+    let mut k0 = 0;
+    while k0 + LANES <= n {
+        let cl: [&ClassConstants; LANES] = {
+            let mut cl = [class_of(consts, class[k0])?; LANES];
+            for (j, c) in cl.iter_mut().enumerate() {
+                *c = class_of(consts, class[k0 + j])?;
+            }
+            cl
+        };
+        let lin = &lin[k0..k0 + LANES];
+        macro_rules! g {
+            ($f:ident) => {
+                F::<LANES>::from_fn(|j| cl[j].$f)
+            };
+        }
+        macro_rules! l {
+            ($f:ident) => {
+                F::<LANES>::from_fn(|j| lin[j].$f)
+            };
+        }
+        let q0 = Q::<LANES>::gather(|j| q[k0 + j]);
+        let (x1, v1) = translation::exponential_step_lanes(
+            &V3::gather(|j| x[k0 + j]),
+            &V3::gather(|j| v[k0 + j]),
+            &V3::gather(|j| f[k0 + j]),
+            &q0.axis(),
+            l!(trans_par),
+            l!(trans_perp),
+            g!(inv_mass),
+            dt,
+        );
+        let inertia = rotation::InertiaLanes {
+            transverse: g!(inertia_transverse),
+            axial: g!(inertia_axial),
+            inv_transverse: g!(inv_inertia_transverse),
+            inv_axial: g!(inv_inertia_axial),
+        };
+        let (q1, w1) = rotation::step_lanes(
+            &q0,
+            &V3::gather(|j| om[k0 + j]),
+            &V3::gather(|j| t[k0 + j]),
+            l!(rot_transverse),
+            l!(rot_axial),
+            &inertia,
+            dt,
+        );
+        for j in 0..LANES {
+            x[k0 + j] = x1.lane(j);
+            v[k0 + j] = v1.lane(j);
+            q[k0 + j] = q1.lane(j);
+            om[k0 + j] = w1.lane(j);
+        }
+        k0 += LANES;
+    }
+    for k in k0..n {
+        let cl = class_of(consts, class[k])?;
         let inertia = rotation::Inertia {
             transverse: cl.inertia_transverse,
             axial: cl.inertia_axial,
@@ -151,4 +207,14 @@ fn task_body(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
         om[k] = w1;
     }
     Ok(())
+}
+
+/// Particles advanced side by side.
+const LANES: usize = 4;
+
+#[inline(always)]
+fn class_of(consts: &[ClassConstants], c: u32) -> Result<&ClassConstants> {
+    consts
+        .get(c as usize)
+        .ok_or_else(|| Error::Runtime(format!("dynamics: unknown class {c}")))
 }

@@ -28,9 +28,9 @@
 //! advanced exactly, `omega += h/I phi1(C h/I) (T - C (omega - omega_n))`:
 //! stable for any `dt / (I/C)`.
 
-use super::translation::phi1;
+use super::translation::phi1_lanes;
+use crate::lanes::{F, Q, V3};
 use crate::state::{Quat, Vec3};
-use nalgebra::Quaternion;
 
 /// Principal moments of inertia of a symmetric top (kg m2) with their
 /// reciprocals: the step multiplies by them (it divided 13 times per
@@ -56,6 +56,35 @@ pub fn axis(q: &Quat) -> Vec3 {
     )
 }
 
+/// Inertia of `N` particles side by side.
+#[derive(Clone, Copy, Debug)]
+pub struct InertiaLanes<const N: usize> {
+    pub transverse: F<N>,
+    pub axial: F<N>,
+    pub inv_transverse: F<N>,
+    pub inv_axial: F<N>,
+}
+
+/// Below theta^2 = this, [`half_angle`] takes its series.
+const HALF_ANGLE_SERIES_BELOW: f64 = 1e-2;
+
+/// The series branch of [`half_angle`]: cos(x/2) = sum (-1)^n x^2n / (4^n
+/// (2n)!), sin(x/2)/x = sum (-1)^n x^2n / (2^(2n+1) (2n+1)!), to x^10, in
+/// Estrin's scheme (three levels instead of Horner's six: this sits on the
+/// step's critical path).
+#[inline(always)]
+fn half_angle_series(t2: f64) -> (f64, f64) {
+    let t4 = t2 * t2;
+    let t8 = t4 * t4;
+    let c = (1.0 - t2 * (1.0 / 8.0))
+        + t4 * (1.0 / 384.0 - t2 * (1.0 / 46_080.0))
+        + t8 * (1.0 / 10_321_920.0 - t2 * (1.0 / 3_715_891_200.0));
+    let s = (0.5 - t2 * (1.0 / 48.0))
+        + t4 * (1.0 / 3840.0 - t2 * (1.0 / 645_120.0))
+        + t8 * (1.0 / 185_794_560.0 - t2 * (1.0 / 81_749_606_400.0));
+    (c, s)
+}
+
 /// `(cos(theta/2), sin(theta/2)/theta)` for `theta^2 = t2`: the scalar
 /// part and the vector-part factor of the quaternion of a rotation by
 /// `theta`. Below theta = 0.1 (every step of a particle turning slower than
@@ -64,20 +93,8 @@ pub fn axis(q: &Quat) -> Vec3 {
 /// division, no libm call, and exact at rest.
 #[inline(always)]
 fn half_angle(t2: f64) -> (f64, f64) {
-    if t2 < 1e-2 {
-        // cos(x/2) = sum (-1)^n x^2n / (4^n (2n)!),
-        // sin(x/2)/x = sum (-1)^n x^2n / (2^(2n+1) (2n+1)!), evaluated in
-        // Estrin's scheme (three levels instead of Horner's six: this sits
-        // on the step's critical path).
-        let t4 = t2 * t2;
-        let t8 = t4 * t4;
-        let c = (1.0 - t2 * (1.0 / 8.0))
-            + t4 * (1.0 / 384.0 - t2 * (1.0 / 46_080.0))
-            + t8 * (1.0 / 10_321_920.0 - t2 * (1.0 / 3_715_891_200.0));
-        let s = (0.5 - t2 * (1.0 / 48.0))
-            + t4 * (1.0 / 3840.0 - t2 * (1.0 / 645_120.0))
-            + t8 * (1.0 / 185_794_560.0 - t2 * (1.0 / 81_749_606_400.0));
-        (c, s)
+    if t2 < HALF_ANGLE_SERIES_BELOW {
+        half_angle_series(t2)
     } else {
         let theta = t2.sqrt();
         let (s, c) = (0.5 * theta).sin_cos();
@@ -85,12 +102,24 @@ fn half_angle(t2: f64) -> (f64, f64) {
     }
 }
 
+/// [`half_angle`] of every lane, bit for bit: the series side by side when
+/// every lane is in it, else lane by lane.
+#[inline(always)]
+fn half_angle_lanes<const N: usize>(t2: F<N>) -> (F<N>, F<N>) {
+    let both: [(f64, f64); N] = if t2.all(|x| x < HALF_ANGLE_SERIES_BELOW) {
+        t2.0.map(half_angle_series)
+    } else {
+        t2.0.map(half_angle)
+    };
+    (F::from_fn(|k| both[k].0), F::from_fn(|k| both[k].1))
+}
+
 /// One rotation step of a symmetric top: half kick, exact free motion over
 /// `dt`, half kick (module docs), for the body-frame angular velocity
 /// `omega_b`, the world-frame torque `torque` held over the step and the
 /// body-frame damping `c_t` (transverse), `c_a` (axial) of the
 /// linearisation about `omega_b`. Returns the new orientation and body
-/// angular velocity.
+/// angular velocity. The one-lane case of [`step_lanes`].
 #[inline(always)]
 pub fn step(
     q0: Quat,
@@ -101,57 +130,93 @@ pub fn step(
     inertia: &Inertia,
     dt: f64,
 ) -> (Quat, Vec3) {
+    let one = |v: Vec3| V3::<1>::gather(|_| v);
+    let lanes = InertiaLanes {
+        transverse: F([inertia.transverse]),
+        axial: F([inertia.axial]),
+        inv_transverse: F([inertia.inv_transverse]),
+        inv_axial: F([inertia.inv_axial]),
+    };
+    let (q1, w1) = step_lanes(
+        &Q::<1>::gather(|_| q0),
+        &one(omega_b),
+        &one(torque),
+        F([c_t]),
+        F([c_a]),
+        &lanes,
+        dt,
+    );
+    (q1.lane(0), w1.lane(0))
+}
+
+/// [`step`] of `N` particles side by side (see [`crate::lanes`] for why).
+#[inline(always)]
+pub fn step_lanes<const N: usize>(
+    q0: &Q<N>,
+    omega_b: &V3<N>,
+    torque: &V3<N>,
+    c_t: F<N>,
+    c_a: F<N>,
+    inertia: &InertiaLanes<N>,
+    dt: f64,
+) -> (Q<N>, V3<N>) {
     let (i_t, i_a) = (inertia.transverse, inertia.axial);
     let (inv_t, inv_a) = (inertia.inv_transverse, inertia.inv_axial);
     let h = 0.5 * dt;
     // Kick gains h/I phi1(C h/I), one set for both half kicks.
-    let (g_t, g_a) = (h * inv_t, h * inv_a);
-    let (g_t, g_a) = (g_t * phi1(c_t * g_t), g_a * phi1(c_a * g_a));
+    let (g_t, g_a) = (inv_t * h, inv_a * h);
+    let (g_t, g_a) = (g_t * phi1_lanes(c_t * g_t), g_a * phi1_lanes(c_a * g_a));
     // Body-frame components by diagonal products; the rotations in and out
     // of the body frame depend on q0 or q1 only, so they run side by side
     // and the dependency chain from q0 to q1 stays short (a world-frame
     // version with two rotations was slower: one long chain, 17 against
     // 14 ns per element-step at rest, step_best bench).
-    let t_b0 = q0.inverse_transform_vector(&torque);
+    let t_b0 = q0.inverse_rotate(torque);
     // The reference of the linearisation (world frame).
-    let w_ref = q0 * omega_b;
+    let w_ref = q0.rotate(omega_b);
     // 1. Half kick; its reference is the current omega, so the damping
     //    term vanishes: omega += g T.
-    let w1 = Vec3::new(
+    let w1 = V3::new(
         omega_b.x + g_t * t_b0.x,
         omega_b.y + g_t * t_b0.y,
         omega_b.z + g_a * t_b0.z,
     );
     // 2. Free motion: world angular momentum L = q0 (I w1), precession
     //    about L at |L|/I_t, body spin at omega_3 (I_t - I_a)/I_t.
-    let l = q0 * Vec3::new(i_t * w1.x, i_t * w1.y, i_a * w1.z);
+    let l = q0.rotate(&V3::new(i_t * w1.x, i_t * w1.y, i_a * w1.z));
     let spin = w1.z * (i_t - i_a) * inv_t * dt;
-    let prec = l * (dt * inv_t);
-    let (pc, ps) = half_angle(prec.norm_squared());
-    let (sc, ss) = half_angle(spin * spin);
-    let (ss, sw) = (ss * spin, q0.quaternion());
+    let prec = l.scale(inv_t * dt);
+    let (pc, ps) = half_angle_lanes(prec.dot(&prec));
+    let (sc, ss) = half_angle_lanes(spin * spin);
+    let ss = ss * spin;
     // q0 exp(spin e_z): the product with a rotation about z, written out
     // (the other three components of its vector part are zero).
-    let q_spin = Quaternion::new(
-        sw.w * sc - sw.k * ss,
-        sw.i * sc + sw.j * ss,
-        sw.j * sc - sw.i * ss,
-        sw.w * ss + sw.k * sc,
-    );
-    let p = ps * prec;
-    let q1 = Quaternion::new(pc, p.x, p.y, p.z) * q_spin;
+    let (w, u) = (q0.w, q0.v);
+    let q_spin = Q {
+        w: w * sc - u.z * ss,
+        v: V3::new(u.x * sc + u.y * ss, u.y * sc - u.x * ss, w * ss + u.z * sc),
+    };
+    let q1 = Q {
+        w: pc,
+        v: prec.scale(ps),
+    }
+    .mul(&q_spin);
     // A product of unit quaternions: |q1|^2 = 1 + e with e of the order of
     // the rounding, so 1/|q1| = (3 - |q1|^2)/2 + O(e^2) (one Newton step of
     // the inverse square root from 1) renormalises to rounding without a
     // sqrt and a division on the critical path.
-    let q1 = Quat::new_unchecked(q1 * (0.5 * (3.0 - q1.norm_squared())));
-    let l_b = q1.inverse_transform_vector(&l);
-    let t_b = q1.inverse_transform_vector(&torque);
-    let r_b = q1.inverse_transform_vector(&w_ref);
+    let n = 0.5 * (3.0 - q1.norm_squared());
+    let q1 = Q {
+        w: q1.w * n,
+        v: q1.v.scale(n),
+    };
+    let l_b = q1.inverse_rotate(&l);
+    let t_b = q1.inverse_rotate(torque);
+    let r_b = q1.inverse_rotate(&w_ref);
     // 3. Half kick about the reference, in the new orientation:
     //    omega += g (T - C (omega - omega_ref)), omega = I^-1 L.
-    let w2 = Vec3::new(l_b.x * inv_t, l_b.y * inv_t, l_b.z * inv_a);
-    let w3 = Vec3::new(
+    let w2 = V3::new(l_b.x * inv_t, l_b.y * inv_t, l_b.z * inv_a);
+    let w3 = V3::new(
         w2.x + g_t * (t_b.x - c_t * (w2.x - r_b.x)),
         w2.y + g_t * (t_b.y - c_t * (w2.y - r_b.y)),
         w2.z + g_a * (t_b.z - c_a * (w2.z - r_b.z)),
@@ -176,6 +241,49 @@ mod tests {
             assert!((s - s_ref).abs() <= 4.5e-16 * s_ref, "sin at {theta}");
         }
         assert_eq!(half_angle(0.0), (1.0, 0.5));
+    }
+
+    /// Four particles side by side give each particle's one-lane bits,
+    /// with every lane in the series branches and with one lane out of them
+    /// (a fast spin: lane-by-lane fallback).
+    #[test]
+    fn lanes_match_one_by_one() {
+        let inertia = Inertia {
+            transverse: 2.0,
+            axial: 0.5,
+            inv_transverse: 0.5,
+            inv_axial: 2.0,
+        };
+        for fast in [0.0, 3000.0] {
+            let qs: [Quat; 4] = std::array::from_fn(|k| {
+                Quat::from_scaled_axis(Vec3::new(0.2 * k as f64, 1.0, -0.4))
+            });
+            let ws: [Vec3; 4] = std::array::from_fn(|k| {
+                Vec3::new(3.0 * k as f64, -1.0, 2.0 + if k == 2 { fast } else { 0.0 })
+            });
+            let ts: [Vec3; 4] = std::array::from_fn(|k| Vec3::new(0.1, 0.2 * k as f64, -0.3));
+            let lanes = InertiaLanes {
+                transverse: F::splat(2.0),
+                axial: F::splat(0.5),
+                inv_transverse: F::splat(0.5),
+                inv_axial: F::splat(2.0),
+            };
+            let (q4, w4) = step_lanes(
+                &Q::<4>::gather(|k| qs[k]),
+                &V3::gather(|k| ws[k]),
+                &V3::gather(|k| ts[k]),
+                F::splat(0.3),
+                F::splat(0.05),
+                &lanes,
+                1e-3,
+            );
+            for k in 0..4 {
+                let (q1, w1) = step(qs[k], ws[k], ts[k], 0.3, 0.05, &inertia, 1e-3);
+                let bits = |q: Quat| q.coords.map(f64::to_bits);
+                assert_eq!(bits(q4.lane(k)), bits(q1), "lane {k}, spin {fast}");
+                assert_eq!(w4.lane(k).map(f64::to_bits), w1.map(f64::to_bits));
+            }
+        }
     }
 
     /// The renormalisation of a step keeps the quaternion unit to rounding

@@ -25,11 +25,28 @@
 
 use crate::state::Vec3;
 
+use crate::lanes::{F, V3};
+
+/// Below this `x` the phi functions take their three-term series (the
+/// first omitted terms, x^3/24 and x^3/120, stay below 4.2e-11 there,
+/// while the closed forms lose digits to cancellation as x -> 0).
+const SERIES_BELOW: f64 = 1e-3;
+
+#[inline(always)]
+fn phi1_series(x: f64) -> f64 {
+    1.0 - 0.5 * x + x * x * (1.0 / 6.0)
+}
+
+#[inline(always)]
+fn phi2_series(x: f64) -> f64 {
+    0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0)
+}
+
 /// `(1 - e^-x)/x` for x >= 0 (series near 0).
 #[inline(always)]
 pub fn phi1(x: f64) -> f64 {
-    if x < 1e-3 {
-        1.0 - 0.5 * x + x * x * (1.0 / 6.0)
+    if x < SERIES_BELOW {
+        phi1_series(x)
     } else {
         -(-x).exp_m1() / x
     }
@@ -38,8 +55,8 @@ pub fn phi1(x: f64) -> f64 {
 /// `(x - 1 + e^-x)/x^2` for x >= 0 (series near 0).
 #[inline(always)]
 pub fn phi2(x: f64) -> f64 {
-    if x < 1e-3 {
-        0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0)
+    if x < SERIES_BELOW {
+        phi2_series(x)
     } else {
         (x + (-x).exp_m1()) / (x * x)
     }
@@ -48,11 +65,8 @@ pub fn phi2(x: f64) -> f64 {
 /// `(phi1(x), phi2(x))` with one exponential.
 #[inline(always)]
 pub fn phi12(x: f64) -> (f64, f64) {
-    if x < 1e-3 {
-        (
-            1.0 - 0.5 * x + x * x * (1.0 / 6.0),
-            0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0),
-        )
+    if x < SERIES_BELOW {
+        (phi1_series(x), phi2_series(x))
     } else {
         let e = (-x).exp_m1();
         let inv = 1.0 / x;
@@ -60,8 +74,30 @@ pub fn phi12(x: f64) -> (f64, f64) {
     }
 }
 
+/// [`phi1`] of every lane, bit for bit: the series branch-free side by
+/// side when every lane is in it, else lane by lane.
+#[inline(always)]
+pub fn phi1_lanes<const N: usize>(x: F<N>) -> F<N> {
+    if x.all(|v| v < SERIES_BELOW) {
+        x.map(phi1_series)
+    } else {
+        x.map(phi1)
+    }
+}
+
+/// [`phi12`] of every lane, bit for bit (as [`phi1_lanes`]).
+#[inline(always)]
+fn phi12_lanes<const N: usize>(x: F<N>) -> (F<N>, F<N>) {
+    if x.all(|v| v < SERIES_BELOW) {
+        (x.map(phi1_series), x.map(phi2_series))
+    } else {
+        let both: [(f64, f64); N] = x.0.map(phi12);
+        (F::from_fn(|k| both[k].0), F::from_fn(|k| both[k].1))
+    }
+}
+
 /// One exponential step for a particle of mass `1 / inv_mass`; returns the
-/// new (position, velocity).
+/// new (position, velocity). The one-lane case of [`exponential_step_lanes`].
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn exponential_step(
@@ -74,13 +110,39 @@ pub fn exponential_step(
     inv_mass: f64,
     dt: f64,
 ) -> (Vec3, Vec3) {
-    let f_a = force.dot(&axis) * axis;
-    let f_p = force - f_a;
-    let inv_m = inv_mass;
-    let (za, zp) = (b_par * dt * inv_m, b_perp * dt * inv_m);
-    let (p1a, p2a) = phi12(za);
-    let (p1p, p2p) = phi12(zp);
-    let v1 = v + (dt * inv_m) * (p1a * f_a + p1p * f_p);
-    let x1 = x + dt * v + (dt * dt * inv_m) * (p2a * f_a + p2p * f_p);
+    let one = |p: Vec3| V3::<1>::gather(|_| p);
+    let (x1, v1) = exponential_step_lanes(
+        &one(x),
+        &one(v),
+        &one(force),
+        &one(axis),
+        F([b_par]),
+        F([b_perp]),
+        F([inv_mass]),
+        dt,
+    );
+    (x1.lane(0), v1.lane(0))
+}
+
+/// [`exponential_step`] of `N` particles side by side.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub fn exponential_step_lanes<const N: usize>(
+    x: &V3<N>,
+    v: &V3<N>,
+    force: &V3<N>,
+    axis: &V3<N>,
+    b_par: F<N>,
+    b_perp: F<N>,
+    inv_mass: F<N>,
+    dt: f64,
+) -> (V3<N>, V3<N>) {
+    let f_a = axis.scale(force.dot(axis));
+    let f_p = *force - f_a;
+    let (za, zp) = (b_par * dt * inv_mass, b_perp * dt * inv_mass);
+    let (p1a, p2a) = phi12_lanes(za);
+    let (p1p, p2p) = phi12_lanes(zp);
+    let v1 = *v + (f_a.scale(p1a) + f_p.scale(p1p)).scale(inv_mass * dt);
+    let x1 = *x + v.times(dt) + (f_a.scale(p2a) + f_p.scale(p2p)).scale(inv_mass * (dt * dt));
     (x1, v1)
 }
