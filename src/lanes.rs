@@ -7,10 +7,15 @@
 //! out-of-order core cannot overlap with the next particle's (its ~600
 //! instructions fill the reorder buffer), so the stage was latency-bound at
 //! ~60 ns per particle. Four particles in lock step give four independent
-//! chains, and the element-wise loops over `[f64; 4]` become AVX2 (or SSE2)
-//! vector instructions. With `N = 1` the same code is the scalar step, so
-//! a particle gives the same bits whichever way it is advanced (the
-//! operations and their order do not depend on `N`).
+//! chains. The lane arithmetic goes through explicit SSE2 vectors of two
+//! lanes (the `wide` crate): left to itself the compiler kept the lanes
+//! scalar (its vectoriser starts from consecutive stores, and the lanes end
+//! in scattered ones), and four scalar chains spill registers; with the
+//! pairs, integrate went from 12.4 to 9.3 ns per element-step (step_best,
+//! 1e4 cylinders, 1 thread). With `N = 1` the same code is the scalar step,
+//! so a particle gives the same bits whichever way it is advanced (every
+//! lane does the same IEEE operations in the same order; SSE2 add, sub and
+//! mul are those of f64).
 
 use crate::state::{Quat, Vec3};
 use std::ops::{Add, Mul, Neg, Sub};
@@ -46,21 +51,37 @@ macro_rules! lane_op {
             type Output = F<N>;
             #[inline(always)]
             fn $f(self, b: F<N>) -> F<N> {
-                F(std::array::from_fn(|k| self.0[k] $op b.0[k]))
+                // Pairs of lanes as explicit SSE2 vectors (`wide`): the
+                // compiler's own vectoriser left these lanes scalar (no
+                // consecutive stores to start from), and scalar lanes spill.
+                let mut r = [0.0; N];
+                let mut k = 0;
+                while k + 2 <= N {
+                    let x = wide::f64x2::new([self.0[k], self.0[k + 1]])
+                        $op wide::f64x2::new([b.0[k], b.0[k + 1]]);
+                    let x = x.to_array();
+                    r[k] = x[0];
+                    r[k + 1] = x[1];
+                    k += 2;
+                }
+                if k < N {
+                    r[k] = self.0[k] $op b.0[k];
+                }
+                F(r)
             }
         }
         impl<const N: usize> $tr<f64> for F<N> {
             type Output = F<N>;
             #[inline(always)]
             fn $f(self, b: f64) -> F<N> {
-                F(self.0.map(|x| x $op b))
+                self $op F::splat(b)
             }
         }
         impl<const N: usize> $tr<F<N>> for f64 {
             type Output = F<N>;
             #[inline(always)]
             fn $f(self, b: F<N>) -> F<N> {
-                F(b.0.map(|y| self $op y))
+                F::splat(self) $op b
             }
         }
     };
