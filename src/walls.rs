@@ -244,7 +244,15 @@ impl WallSet {
         }
         mean_size /= self.faces.len() as f64;
         let ext = hi - lo;
-        let cell = mean_size.max(ext.max() / 128.0).max(f64::MIN_POSITIVE);
+        // Half the mean face size: the broad phase tells "far from every
+        // face" by whole index cells, and with cells of a full face size a
+        // particle 2 mm from a wall of 10 mm faces always went to the sweep
+        // (the two outer layers of the step_best lattice at 1e5-1e6
+        // cylinders: walls 8.9 -> 4.0 ns per element-step). A face then lies
+        // in about four cells instead of one.
+        let cell = (0.5 * mean_size)
+            .max(ext.max() / 256.0)
+            .max(f64::MIN_POSITIVE);
         let dims = [0, 1, 2].map(|k| ((ext[k] / cell).floor() as usize + 1).min(1024));
         self.lo = lo;
         self.cell = cell;
