@@ -12,8 +12,12 @@
 //! were still in free flight.
 //!
 //! In its uniform gas a straight cylinder feels no torque, so the cylinders
-//! do not turn and the rotation runs its zero-angle shortcut;
-//! `CYLFLOW_BENCH_SPIN=1` starts them tumbling to measure the rotation too.
+//! do not turn (their rotation angles are zero; the step costs the same,
+//! its series have no shortcut); `CYLFLOW_BENCH_SPIN=1` starts them
+//! tumbling. Each iteration is one step inside `pool.install`, whose hand-off
+//! to the pool costs tens of microseconds on this machine: at 1e3 cylinders
+//! (a 0.2 ms step) `step_best`, which installs once per 10 steps, is the
+//! better figure.
 //!
 //! `cargo bench --bench particle_step`; `CYLFLOW_BENCH_MAX=100000` limits the sizes.
 
