@@ -486,7 +486,14 @@ impl Engine {
             q,
             elem_start,
         };
-        let lost = locate_range(&ctx, 0, 0, cell, elem_cell, elem_pos)?;
+        let out = LocateOut {
+            first: 0,
+            elem_first: 0,
+            cell,
+            elem_cell,
+            elem_pos,
+        };
+        let lost = locate_range(&ctx, out)?;
         if lost > 0 {
             self.handle_outflow()?;
         }
@@ -771,83 +778,83 @@ const LOCATE_LEAF: usize = 1024;
 /// the centroid's cell when the element is outside the mesh: the same
 /// answers as locating every element on its own, without a search for the
 /// element's particle.
-fn locate_range(
-    ctx: &LocateCtx,
-    first: usize,
-    elem_first: usize,
-    cell: &mut [u32],
-    elem_cell: &mut [u32],
-    elem_pos: &mut [Vec3],
-) -> Result<usize> {
-    let layout = |i: usize| {
-        Error::Runtime(format!(
-            "locate: elements of particle {i} are not contiguous in particle order"
-        ))
-    };
-    let n = cell.len();
+fn locate_range(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
+    let n = out.cell.len();
     if n > LOCATE_LEAF {
+        let LocateOut {
+            first,
+            elem_first,
+            cell,
+            elem_cell,
+            elem_pos,
+        } = out;
         let mid = n / 2;
         let e_mid = (ctx.elem_start[first + mid] as usize)
             .checked_sub(elem_first)
             .filter(|&e| e <= elem_cell.len())
-            .ok_or_else(|| layout(first + mid))?;
+            .ok_or_else(|| locate_layout_error(first + mid))?;
         let (c0, c1) = cell.split_at_mut(mid);
         let (ec0, ec1) = elem_cell.split_at_mut(e_mid);
         let (ep0, ep1) = elem_pos.split_at_mut(e_mid);
-        let (a, b) = rayon::join(
-            || locate_range(ctx, first, elem_first, c0, ec0, ep0),
-            || locate_range(ctx, first + mid, elem_first + e_mid, c1, ec1, ep1),
-        );
+        let a = LocateOut {
+            first,
+            elem_first,
+            cell: c0,
+            elem_cell: ec0,
+            elem_pos: ep0,
+        };
+        let b = LocateOut {
+            first: first + mid,
+            elem_first: elem_first + e_mid,
+            cell: c1,
+            elem_cell: ec1,
+            elem_pos: ep1,
+        };
+        let (a, b) = rayon::join(|| locate_range(ctx, a), || locate_range(ctx, b));
         return Ok(a? + b?);
     }
-    locate_leaf(ctx, first, elem_first, cell, elem_cell, elem_pos)
+    locate_leaf(ctx, out)
+}
+
+/// What the locate stage writes for particles `first..first + cell.len()`:
+/// their centroid cells and their elements' cells and positions (element
+/// `elem_first` first).
+struct LocateOut<'a> {
+    first: usize,
+    elem_first: usize,
+    cell: &'a mut [u32],
+    elem_cell: &'a mut [u32],
+    elem_pos: &'a mut [Vec3],
+}
+
+fn locate_layout_error(i: usize) -> Error {
+    Error::Runtime(format!(
+        "locate: elements of particle {i} are not contiguous in particle order"
+    ))
 }
 
 /// One sequential leaf of [`locate_range`], in the AVX2 build where the CPU
 /// has it ([`crate::simd`]).
-fn locate_leaf(
-    ctx: &LocateCtx,
-    first: usize,
-    elem_first: usize,
-    cell: &mut [u32],
-    elem_cell: &mut [u32],
-    elem_pos: &mut [Vec3],
-) -> Result<usize> {
+fn locate_leaf(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
     #[cfg(target_arch = "x86_64")]
     if crate::simd::avx2() {
         // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-        return unsafe { locate_leaf_avx2(ctx, first, elem_first, cell, elem_cell, elem_pos) };
+        return unsafe { locate_leaf_avx2(ctx, out) };
     }
-    locate_leaf_body(ctx, first, elem_first, cell, elem_cell, elem_pos)
+    locate_leaf_body(ctx, out)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn locate_leaf_avx2(
-    ctx: &LocateCtx,
-    first: usize,
-    elem_first: usize,
-    cell: &mut [u32],
-    elem_cell: &mut [u32],
-    elem_pos: &mut [Vec3],
-) -> Result<usize> {
-    locate_leaf_body(ctx, first, elem_first, cell, elem_cell, elem_pos)
+fn locate_leaf_avx2(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
+    locate_leaf_body(ctx, out)
 }
 
 #[inline(always)]
-fn locate_leaf_body(
-    ctx: &LocateCtx,
-    first: usize,
-    elem_first: usize,
-    cell: &mut [u32],
-    elem_cell: &mut [u32],
-    elem_pos: &mut [Vec3],
-) -> Result<usize> {
-    let layout = |i: usize| {
-        Error::Runtime(format!(
-            "locate: elements of particle {i} are not contiguous in particle order"
-        ))
-    };
+fn locate_leaf_body(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
+    let (first, elem_first) = (out.first, out.elem_first);
+    let (cell, elem_cell, elem_pos) = (out.cell, out.elem_cell, out.elem_pos);
+    let layout = locate_layout_error;
     let mesh = ctx.mesh;
     let mut lost = 0;
     for (k, ci) in cell.iter_mut().enumerate() {

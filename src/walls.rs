@@ -134,6 +134,16 @@ struct Face {
     tol: f64,
 }
 
+/// One task's particles: velocities, body angular velocities (both
+/// changed by impacts), positions, orientations and classes.
+struct WallChunk<'a> {
+    v: &'a mut [Vec3],
+    w: &'a mut [Vec3],
+    x: &'a [Vec3],
+    q: &'a [crate::state::Quat],
+    class: &'a [u32],
+}
+
 /// Particles per parallel task of [`WallSet::run`]: most leave at the
 /// broad phase (tens of ns), and tasks of 2048 (~60 us) keep the cost of
 /// waking the other thread below the work (with 512, 2 threads were no
@@ -435,59 +445,30 @@ impl WallSet {
             class.par_chunks(WALL_TASK),
         )
             .into_par_iter()
-            .map(|(v, w, x, q, c)| this.task(&law, dt, v, w, x, q, c))
+            .map(|(v, w, x, q, class)| this.task(&law, dt, WallChunk { v, w, x, q, class }))
             .reduce(WallStats::default, WallStats::sum)
     }
 
     /// One task of [`Self::run`], in the AVX2 build where the CPU has it
     /// ([`crate::simd`]).
-    #[allow(clippy::too_many_arguments)]
-    fn task(
-        &self,
-        law: &ImpactLaw,
-        dt: f64,
-        v: &mut [Vec3],
-        w: &mut [Vec3],
-        x: &[Vec3],
-        q: &[crate::state::Quat],
-        class: &[u32],
-    ) -> WallStats {
+    fn task(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
         #[cfg(target_arch = "x86_64")]
         if crate::simd::avx2() {
             // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-            return unsafe { self.task_avx2(law, dt, v, w, x, q, class) };
+            return unsafe { self.task_avx2(law, dt, chunk) };
         }
-        self.task_body(law, dt, v, w, x, q, class)
+        self.task_body(law, dt, chunk)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    #[allow(clippy::too_many_arguments)]
-    fn task_avx2(
-        &self,
-        law: &ImpactLaw,
-        dt: f64,
-        v: &mut [Vec3],
-        w: &mut [Vec3],
-        x: &[Vec3],
-        q: &[crate::state::Quat],
-        class: &[u32],
-    ) -> WallStats {
-        self.task_body(law, dt, v, w, x, q, class)
+    fn task_avx2(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
+        self.task_body(law, dt, chunk)
     }
 
     #[inline(always)]
-    #[allow(clippy::too_many_arguments)]
-    fn task_body(
-        &self,
-        law: &ImpactLaw,
-        dt: f64,
-        v: &mut [Vec3],
-        w: &mut [Vec3],
-        x: &[Vec3],
-        q: &[crate::state::Quat],
-        class: &[u32],
-    ) -> WallStats {
+    fn task_body(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
+        let WallChunk { v, w, x, q, class } = chunk;
         let mut stats = WallStats::default();
         for k in 0..v.len() {
             let shape = &self.shapes[class[k] as usize];
