@@ -18,7 +18,7 @@
 //! mul are those of f64).
 
 use crate::state::{Quat, Vec3};
-use std::ops::{Add, Mul, Neg, Sub};
+use std::ops::{Add, Mul, Sub};
 
 /// `N` scalars.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,14 +89,6 @@ macro_rules! lane_op {
 lane_op!(Add, add, +);
 lane_op!(Sub, sub, -);
 lane_op!(Mul, mul, *);
-
-impl<const N: usize> Neg for F<N> {
-    type Output = F<N>;
-    #[inline(always)]
-    fn neg(self) -> F<N> {
-        F(self.0.map(|x| -x))
-    }
-}
 
 /// `N` vectors.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -52,17 +52,8 @@ pub fn phi1(x: f64) -> f64 {
     }
 }
 
-/// `(x - 1 + e^-x)/x^2` for x >= 0 (series near 0).
-#[inline(always)]
-pub fn phi2(x: f64) -> f64 {
-    if x < SERIES_BELOW {
-        phi2_series(x)
-    } else {
-        (x + (-x).exp_m1()) / (x * x)
-    }
-}
-
-/// `(phi1(x), phi2(x))` with one exponential.
+/// `(phi1(x), phi2(x))` with one exponential, `phi2(x) = (x - 1 + e^-x)/x^2`
+/// (series near 0).
 #[inline(always)]
 pub fn phi12(x: f64) -> (f64, f64) {
     if x < SERIES_BELOW {
