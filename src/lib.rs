@@ -39,7 +39,6 @@ pub mod output;
 pub mod physics;
 pub mod pipeline;
 pub mod rng;
-pub mod simd;
 pub mod solver_process;
 pub mod state;
 pub mod turbulence;

@@ -833,25 +833,8 @@ fn locate_layout_error(i: usize) -> Error {
     ))
 }
 
-/// One sequential leaf of [`locate_range`], in the AVX2 build where the CPU
-/// has it ([`crate::simd`]).
+/// One sequential leaf of [`locate_range`].
 fn locate_leaf(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-        return unsafe { locate_leaf_avx2(ctx, out) };
-    }
-    locate_leaf_body(ctx, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn locate_leaf_avx2(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
-    locate_leaf_body(ctx, out)
-}
-
-#[inline(always)]
-fn locate_leaf_body(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
     let (first, elem_first) = (out.first, out.elem_first);
     let (cell, elem_cell, elem_pos) = (out.cell, out.elem_cell, out.elem_pos);
     let layout = locate_layout_error;

@@ -449,25 +449,8 @@ impl WallSet {
             .reduce(WallStats::default, WallStats::sum)
     }
 
-    /// One task of [`Self::run`], in the AVX2 build where the CPU has it
-    /// ([`crate::simd`]).
+    /// One task of [`Self::run`], sequentially.
     fn task(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
-        #[cfg(target_arch = "x86_64")]
-        if crate::simd::avx2() {
-            // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-            return unsafe { self.task_avx2(law, dt, chunk) };
-        }
-        self.task_body(law, dt, chunk)
-    }
-
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn task_avx2(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
-        self.task_body(law, dt, chunk)
-    }
-
-    #[inline(always)]
-    fn task_body(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
         let WallChunk { v, w, x, q, class } = chunk;
         let mut stats = WallStats::default();
         for k in 0..v.len() {

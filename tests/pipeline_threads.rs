@@ -1,7 +1,6 @@
 //! The particle step (locate, gather, forces, integrate, walls) gives the
-//! same bits on 1 and 2 rayon threads and in the baseline and AVX2 builds of
-//! its loops ([`cylflow::simd`]; on a CPU without AVX2 both runs take the
-//! baseline), and the located cells are the brute-force ones: cylinders thrown about a closed box of wall faces fast
+//! same bits on 1 and 2 rayon threads, and the located cells are the
+//! brute-force ones: cylinders thrown about a closed box of wall faces fast
 //! enough to change cells and hit walls every few steps.
 
 use cylflow::gas::{CellFields, GasProperties, GasSource};
@@ -79,13 +78,8 @@ fn run(threads: usize) -> Engine {
 }
 
 #[test]
-fn step_is_bitwise_independent_of_threads_and_simd_and_cells_are_brute_force() {
-    // One test function: the SIMD choice is process-wide.
-    cylflow::simd::set_avx2(true);
+fn step_is_bitwise_independent_of_threads_and_cells_are_brute_force() {
     let (a, b) = (run(1), run(2));
-    cylflow::simd::set_avx2(false);
-    let c = run(1);
-    cylflow::simd::set_avx2(true);
     let bits = |v: &[Vec3]| {
         v.iter()
             .flat_map(|x| x.iter().map(|c| c.to_bits()))
@@ -105,13 +99,6 @@ fn step_is_bitwise_independent_of_threads_and_simd_and_cells_are_brute_force() {
     assert_eq!(qb(&a), qb(&b));
     assert_eq!(a.cloud.elem_cell, b.cloud.elem_cell);
     assert_eq!(a.counters.wall_hits, b.counters.wall_hits);
-    assert_eq!(bits(&a.cloud.pos), bits(&c.cloud.pos));
-    assert_eq!(bits(&a.cloud.vel), bits(&c.cloud.vel));
-    assert_eq!(bits(&a.cloud.omega), bits(&c.cloud.omega));
-    assert_eq!(bits(&a.cloud.elem_force), bits(&c.cloud.elem_force));
-    assert_eq!(qb(&a), qb(&c));
-    assert_eq!(a.cloud.elem_cell, c.cloud.elem_cell);
-    assert_eq!(a.counters.wall_hits, c.counters.wall_hits);
     // The scene must exercise the walls (and hence cell changes).
     assert!(
         a.counters.wall_hits > 100,

@@ -92,27 +92,8 @@ struct Task<'a> {
     lin: &'a [Linearisation],
 }
 
-/// A task, compiled for AVX2 where the CPU has it (detected at run time;
-/// the same operations in the same order, so the same bits as the baseline
-/// path; callgrind: 20 % fewer instructions in the force stage, where it
-/// was first used).
+/// One task's particles, sequentially.
 fn run_task(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-        return unsafe { run_task_avx2(consts, task, dt) };
-    }
-    task_body(consts, task, dt)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn run_task_avx2(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
-    task_body(consts, task, dt)
-}
-
-#[inline(always)]
-fn task_body(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
     let Task {
         x,
         v,

@@ -218,27 +218,8 @@ fn run<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     ra.and(rb)
 }
 
-/// One sequential leaf, with the element passes vectorised for AVX2 where
-/// the CPU has it (detected at run time, so that the binary stays the
-/// baseline x86-64 one of Debian's toolchain): the same operations in the
-/// same order on every lane, so both paths give the same bits.
+/// One sequential leaf.
 fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
-    #[cfg(target_arch = "x86_64")]
-    if crate::simd::avx2() {
-        // SAFETY: `simd::avx2` is true only on a CPU with AVX2.
-        return unsafe { leaf_avx2(ctx, out) };
-    }
-    leaf_body(ctx, out)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn leaf_avx2<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
-    leaf_body(ctx, out)
-}
-
-#[inline(always)]
-fn leaf_body<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
     for k in 0..out.force.len() {
         let i = out.first + k;
         let cc = ctx
@@ -307,7 +288,7 @@ fn particle<G: GasAt>(
     // relative velocity, then every element's drag coefficients, then their
     // forces; the sums last, element by element in order. The passes are
     // branch-free over the lanes, so that the compiler runs the four
-    // elements of a cylinder side by side (with AVX2, see [`run`]), and
+    // elements of a cylinder side by side, and
     // their long sqrt -> power -> division chains overlap. One element at a
     // time was latency-bound: measured 49 -> 44 ns per element (chunks,
     // particle_step scene, 1 thread). A short chunk repeats its last element
