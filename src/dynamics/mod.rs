@@ -92,8 +92,31 @@ struct Task<'a> {
     lin: &'a [Linearisation],
 }
 
-/// One task's particles, sequentially.
-fn run_task(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
+/// One task's particles, sequentially: in groups of LANES side by side
+/// (crate::lanes: the rotation step is one long dependency chain per
+/// particle), the rest one by one. Both are [`advance_group`], so a particle
+/// gets the same bits either way.
+fn run_task(consts: &[ClassConstants], mut task: Task, dt: f64) -> Result<()> {
+    let n = task.x.len();
+    let mut k0 = 0;
+    while k0 + LANES <= n {
+        advance_group::<LANES>(consts, &mut task, k0, dt)?;
+        k0 += LANES;
+    }
+    for k in k0..n {
+        advance_group::<1>(consts, &mut task, k, dt)?;
+    }
+    Ok(())
+}
+
+/// Particles `k0..k0 + N` of `task`, side by side.
+#[inline(always)]
+fn advance_group<const N: usize>(
+    consts: &[ClassConstants],
+    task: &mut Task,
+    k0: usize,
+    dt: f64,
+) -> Result<()> {
     let Task {
         x,
         v,
@@ -104,88 +127,52 @@ fn run_task(consts: &[ClassConstants], task: Task, dt: f64) -> Result<()> {
         class,
         lin,
     } = task;
-    // Groups of LANES particles side by side (crate::lanes: the rotation
-    // step is one long dependency chain per particle), the rest one by one;
-    // a particle gets the same bits either way.
-    let n = x.len();
-    let mut k0 = 0;
-    while k0 + LANES <= n {
-        let cl: [&ClassConstants; LANES] = {
-            let mut cl = [class_of(consts, class[k0])?; LANES];
-            for (j, c) in cl.iter_mut().enumerate() {
-                *c = class_of(consts, class[k0 + j])?;
-            }
-            cl
-        };
-        let lin = &lin[k0..k0 + LANES];
-        macro_rules! g {
-            ($f:ident) => {
-                F::<LANES>::from_fn(|j| cl[j].$f)
-            };
-        }
-        macro_rules! l {
-            ($f:ident) => {
-                F::<LANES>::from_fn(|j| lin[j].$f)
-            };
-        }
-        let q0 = Q::<LANES>::gather(|j| q[k0 + j]);
-        let (x1, v1) = translation::exponential_step_lanes(
-            &V3::gather(|j| x[k0 + j]),
-            &V3::gather(|j| v[k0 + j]),
-            &V3::gather(|j| f[k0 + j]),
-            &q0.axis(),
-            l!(trans_par),
-            l!(trans_perp),
-            g!(inv_mass),
-            dt,
-        );
-        let inertia = rotation::InertiaLanes {
-            transverse: g!(inertia_transverse),
-            axial: g!(inertia_axial),
-            inv_transverse: g!(inv_inertia_transverse),
-            inv_axial: g!(inv_inertia_axial),
-        };
-        let (q1, w1) = rotation::step_lanes(
-            &q0,
-            &V3::gather(|j| om[k0 + j]),
-            &V3::gather(|j| t[k0 + j]),
-            l!(rot_transverse),
-            l!(rot_axial),
-            &inertia,
-            dt,
-        );
-        for j in 0..LANES {
-            x[k0 + j] = x1.lane(j);
-            v[k0 + j] = v1.lane(j);
-            q[k0 + j] = q1.lane(j);
-            om[k0 + j] = w1.lane(j);
-        }
-        k0 += LANES;
+    let mut cl = [class_of(consts, class[k0])?; N];
+    for (j, c) in cl.iter_mut().enumerate() {
+        *c = class_of(consts, class[k0 + j])?;
     }
-    for k in k0..n {
-        let cl = class_of(consts, class[k])?;
-        let inertia = rotation::Inertia {
-            transverse: cl.inertia_transverse,
-            axial: cl.inertia_axial,
-            inv_transverse: cl.inv_inertia_transverse,
-            inv_axial: cl.inv_inertia_axial,
+    let lin = &lin[k0..k0 + N];
+    macro_rules! g {
+        ($f:ident) => {
+            F::<N>::from_fn(|j| cl[j].$f)
         };
-        let (l, q0) = (&lin[k], q[k]);
-        let (x1, v1) = translation::exponential_step(
-            x[k],
-            v[k],
-            f[k],
-            rotation::axis(&q0),
-            l.trans_par,
-            l.trans_perp,
-            cl.inv_mass,
-            dt,
-        );
-        let (q1, w1) = rotation::step(q0, om[k], t[k], l.rot_transverse, l.rot_axial, &inertia, dt);
-        x[k] = x1;
-        v[k] = v1;
-        q[k] = q1;
-        om[k] = w1;
+    }
+    macro_rules! l {
+        ($f:ident) => {
+            F::<N>::from_fn(|j| lin[j].$f)
+        };
+    }
+    let q0 = Q::<N>::gather(|j| q[k0 + j]);
+    let (x1, v1) = translation::exponential_step_lanes(
+        &V3::gather(|j| x[k0 + j]),
+        &V3::gather(|j| v[k0 + j]),
+        &V3::gather(|j| f[k0 + j]),
+        &q0.axis(),
+        l!(trans_par),
+        l!(trans_perp),
+        g!(inv_mass),
+        dt,
+    );
+    let inertia = rotation::InertiaLanes {
+        transverse: g!(inertia_transverse),
+        axial: g!(inertia_axial),
+        inv_transverse: g!(inv_inertia_transverse),
+        inv_axial: g!(inv_inertia_axial),
+    };
+    let (q1, w1) = rotation::step_lanes(
+        &q0,
+        &V3::gather(|j| om[k0 + j]),
+        &V3::gather(|j| t[k0 + j]),
+        l!(rot_transverse),
+        l!(rot_axial),
+        &inertia,
+        dt,
+    );
+    for j in 0..N {
+        x[k0 + j] = x1.lane(j);
+        v[k0 + j] = v1.lane(j);
+        q[k0 + j] = q1.lane(j);
+        om[k0 + j] = w1.lane(j);
     }
     Ok(())
 }

@@ -23,8 +23,6 @@
 //! steps (`tests/physics_settling.rs`); the forces are evaluated once per step
 //! by the pipeline, so no second correlation evaluation is available here.
 
-use crate::state::Vec3;
-
 use crate::lanes::{F, V3};
 
 /// Below this `x` the phi functions take their three-term series (the
@@ -87,35 +85,8 @@ fn phi12_lanes<const N: usize>(x: F<N>) -> (F<N>, F<N>) {
     }
 }
 
-/// One exponential step for a particle of mass `1 / inv_mass`; returns the
-/// new (position, velocity). The one-lane case of [`exponential_step_lanes`].
-#[allow(clippy::too_many_arguments)]
-#[inline(always)]
-pub fn exponential_step(
-    x: Vec3,
-    v: Vec3,
-    force: Vec3,
-    axis: Vec3,
-    b_par: f64,
-    b_perp: f64,
-    inv_mass: f64,
-    dt: f64,
-) -> (Vec3, Vec3) {
-    let one = |p: Vec3| V3::<1>::gather(|_| p);
-    let (x1, v1) = exponential_step_lanes(
-        &one(x),
-        &one(v),
-        &one(force),
-        &one(axis),
-        F([b_par]),
-        F([b_perp]),
-        F([inv_mass]),
-        dt,
-    );
-    (x1.lane(0), v1.lane(0))
-}
-
-/// [`exponential_step`] of `N` particles side by side.
+/// One exponential step for `N` particles side by side, each of mass
+/// `1 / inv_mass`; returns the new (positions, velocities).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub fn exponential_step_lanes<const N: usize>(

@@ -82,18 +82,27 @@ impl FixedPow {
     #[inline(always)]
     pub fn pow(&self, x: f64) -> f64 {
         let bits = x.to_bits();
-        let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
         // Sign bit set, zero, subnormal, inf/NaN or out of the table: powf.
-        if bits >> 63 != 0 || !(-EXP_RANGE..EXP_RANGE).contains(&e) {
+        if !covers(bits) {
             return x.powf(self.p);
         }
+        self.in_table(bits)
+    }
+
+    /// `x^p` of an `x = f64::from_bits(bits)` in the table (positive, with
+    /// a binary exponent in `-EXP_RANGE..EXP_RANGE`).
+    #[inline(always)]
+    fn in_table(&self, bits: u64) -> f64 {
+        // 0 <= e + EXP_RANGE < 2 EXP_RANGE <= POW2_LEN for a value in the
+        // table, so the mask changes nothing but proves the index in bounds.
+        let e = (((bits >> 52) & 0x7ff) as i64 - 1023 + EXP_RANGE) as usize & (POW2_LEN - 1);
         let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
         let i = ((bits >> (52 - N_BITS)) as usize) & (N - 1);
         let r = (m - self.mid[i]) * self.inv_mid[i];
         let b = &self.binom;
         let series =
             1.0 + r * (b[0] + r * (b[1] + r * (b[2] + r * (b[3] + r * (b[4] + r * b[5])))));
-        self.pow2[(e + EXP_RANGE) as usize] * self.mid_pow[i] * series
+        self.pow2[e] * self.mid_pow[i] * series
     }
 
     /// [`Self::pow`] of `LANES` values, bit for bit: when every value is in
@@ -103,29 +112,20 @@ impl FixedPow {
     #[inline(always)]
     pub fn pow_lanes(&self, x: [f64; LANES]) -> [f64; LANES] {
         let bits = x.map(f64::to_bits);
-        let mut in_table = true;
-        for b in bits {
-            let e = ((b >> 52) & 0x7ff) as i64 - 1023;
-            in_table &= b >> 63 == 0 && (-EXP_RANGE..EXP_RANGE).contains(&e);
-        }
-        if !in_table {
+        // Non-short-circuit: one branch for all lanes.
+        if !bits.iter().fold(true, |all, &b| all & covers(b)) {
             return x.map(|v| self.pow(v));
         }
-        let b = &self.binom;
-        let mut out = [0.0; LANES];
-        for (o, bits) in out.iter_mut().zip(bits) {
-            // In the table: 0 <= e + EXP_RANGE < 2 EXP_RANGE <= POW2_LEN, so
-            // the mask changes nothing but proves the index in bounds.
-            let e = (((bits >> 52) & 0x7ff) as i64 - 1023 + EXP_RANGE) as usize & (POW2_LEN - 1);
-            let m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-            let i = ((bits >> (52 - N_BITS)) as usize) & (N - 1);
-            let r = (m - self.mid[i]) * self.inv_mid[i];
-            let series =
-                1.0 + r * (b[0] + r * (b[1] + r * (b[2] + r * (b[3] + r * (b[4] + r * b[5])))));
-            *o = self.pow2[e] * self.mid_pow[i] * series;
-        }
-        out
+        bits.map(|b| self.in_table(b))
     }
+}
+
+/// Whether the tables serve `f64::from_bits(bits)`: positive, normal, with a
+/// binary exponent in `-EXP_RANGE..EXP_RANGE`.
+#[inline(always)]
+fn covers(bits: u64) -> bool {
+    let e = ((bits >> 52) & 0x7ff) as i64 - 1023;
+    bits >> 63 == 0 && (-EXP_RANGE..EXP_RANGE).contains(&e)
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! recursive splitting of the particle and element arrays (safe disjoint
 //! slices, no allocation).
 
-use super::drag::{self, ClassConstants, GasLanes, LANES};
+use super::drag::{self, ClassConstants, GasLanes, GasState, LANES};
 use super::{ElementBeta, ElementDrag, ForceSettings, ForceWorkspace, GasSample, Linearisation};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
@@ -309,9 +309,7 @@ fn particle<G: GasAt>(
             let j = base + k.min(m - 1);
             let g = ctx.gas.at(g0 + j, ctx.elem_cell, ctx.elem_pos);
             bad |= !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0);
-            gas.alpha[k] = g.alpha;
-            gas.rho[k] = g.rho;
-            gas.mu[k] = g.mu;
+            gas.set(k, GasState::new(g.alpha, g.rho, g.mu));
             u[k] = g.u;
             gp[k] = g.grad_p;
             // Through u32: usize -> f64 is a dozen instructions on x86-64
@@ -339,7 +337,6 @@ fn particle<G: GasAt>(
         let (mut wx, mut wy, mut wz, mut wn) =
             ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
         for k in 0..LANES {
-            gas.inv_nu[k] = gas.rho[k] / gas.mu[k];
             wx[k] = u[k].x - (v.x + sj[k] * oa.x);
             wy[k] = u[k].y - (v.y + sj[k] * oa.y);
             wz[k] = u[k].z - (v.z + sj[k] * oa.z);

@@ -101,11 +101,7 @@ pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
         // alpha_g^-2.65 (skipped in the dilute limit, where it is exactly 1).
         let void = if ag < 1.0 { VOID_POW.pow(ag) } else { 1.0 };
         if re_g < 1000.0 {
-            // 3/4 C_D rho |u_r| / d with C_D = 24/(alpha_g Re)(1 + 0.15 (alpha_g Re)^0.687)
-            // = 18 mu / (alpha_g d^2) (1 + ...); times alpha_g^-1.65 gives alpha_g^-2.65.
-            let t = 0.15 * RE_POW.pow(re_g);
-            let one_t = 1.0 + t;
-            (c.stokes * gas.mu * void * one_t, 0.687 * t / one_t)
+            wen_yu_viscous(c, gas.mu, void, RE_POW.pow(re_g))
         } else {
             // 3/4 0.44 alpha_g rho |u_r| alpha_g^-2.65 / d.
             (c.newton * ag * gas.rho * w * void, 1.0)
@@ -149,12 +145,20 @@ pub fn beta_lanes(
     let pw = RE_POW.pow_lanes(re_g);
     let (mut b, mut dlog) = ([0.0; LANES], [0.0; LANES]);
     for k in 0..LANES {
-        let t = 0.15 * pw[k];
-        let one_t = 1.0 + t;
-        b[k] = c.stokes * gas.mu[k] * void[k] * one_t;
-        dlog[k] = 0.687 * t / one_t;
+        (b[k], dlog[k]) = wen_yu_viscous(c, gas.mu[k], void[k], pw[k]);
     }
     Some((b, dlog))
+}
+
+/// `(beta, dlog)` of the Wen-Yu branch below `alpha_g Re = 1000` from the
+/// voidage factor `void = alpha_g^-2.65` and `pw = (alpha_g Re)^0.687`:
+/// 3/4 C_D rho |u_r| / d with C_D = 24/(alpha_g Re)(1 + 0.15 (alpha_g Re)^0.687)
+/// = 18 mu / (alpha_g d^2) (1 + ...); times alpha_g^-1.65 gives alpha_g^-2.65.
+#[inline(always)]
+fn wen_yu_viscous(c: &Constants, mu: f64, void: f64, pw: f64) -> (f64, f64) {
+    let t = 0.15 * pw;
+    let one_t = 1.0 + t;
+    (c.stokes * mu * void * one_t, 0.687 * t / one_t)
 }
 
 #[cfg(test)]

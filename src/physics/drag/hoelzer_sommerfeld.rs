@@ -145,12 +145,8 @@ pub fn resistance_lanes(
 ) -> ResistanceLanes {
     let mut r = ResistanceLanes::default();
     for k in 0..LANES {
-        let re = d_v * w[k] * gas.inv_nu[k];
-        let (r_par, r_perp, k_par, k_perp) = c.cd_re(re);
-        let scale = 0.125 * PI * gas.mu[k] * d_v;
-        r.par[k] = scale * r_par;
-        r.perp[k] = scale * r_perp;
-        r.dlog[k] = (k_par + 2.0 * k_perp) / 3.0;
+        let one = resistance(c, d_v, &gas.lane(k), w[k]);
+        (r.par[k], r.perp[k], r.dlog[k]) = (one.par, one.perp, one.dlog);
     }
     r
 }

@@ -207,6 +207,10 @@ pub struct GasLanes {
 
 impl GasLanes {
     #[inline(always)]
+    pub fn set(&mut self, k: usize, g: GasState) {
+        (self.alpha[k], self.rho[k], self.mu[k], self.inv_nu[k]) = (g.alpha, g.rho, g.mu, g.inv_nu);
+    }
+    #[inline(always)]
     pub fn lane(&self, k: usize) -> GasState {
         GasState {
             alpha: self.alpha[k],
@@ -241,15 +245,10 @@ pub fn resistance_lanes(
     match model {
         DragModelName::Gidaspow => {
             if let Some((beta, dlog)) = gidaspow::beta_lanes(&cc.gidaspow, gas, w) {
-                let mut r = ResistanceLanes {
-                    dlog,
-                    ..Default::default()
-                };
+                let mut r = ResistanceLanes::default();
                 for k in 0..LANES {
-                    let re = cc.d_v * w[k] * gas.inv_nu[k];
-                    let (s_par, s_perp) = hoelzer_sommerfeld::split(&cc.hs, re);
-                    r.par[k] = beta[k] * s_par;
-                    r.perp[k] = beta[k] * s_perp;
+                    let one = split_isotropic(cc, &gas.lane(k), w[k], beta[k], dlog[k]);
+                    (r.par[k], r.perp[k], r.dlog[k]) = (one.par, one.perp, one.dlog);
                 }
                 return r;
             }
@@ -262,9 +261,7 @@ pub fn resistance_lanes(
     let mut r = ResistanceLanes::default();
     for k in 0..LANES {
         let one = resistance(model, cc, &gas.lane(k), w[k]);
-        r.par[k] = one.par;
-        r.perp[k] = one.perp;
-        r.dlog[k] = one.dlog;
+        (r.par[k], r.perp[k], r.dlog[k]) = (one.par, one.perp, one.dlog);
     }
     r
 }
