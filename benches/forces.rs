@@ -155,7 +155,7 @@ fn bench<M: Measurement>(cr: &mut Criterion<M>, label: &str) {
                     b.iter(|| {
                         pool.install(|| {
                             compute_forces(&mut cloud, &gas, &settings, gravity, &mut ws).unwrap();
-                            advance(&mut cloud, &ws, 1e-4).unwrap();
+                            advance(&mut cloud, &mut ws, 1e-4).unwrap();
                         })
                     })
                 });

@@ -227,12 +227,12 @@ impl crate::physics::GasAt for CellGas<'_> {
     }
 
     #[inline(always)]
-    fn at(&self, e: usize, elem_cell: &[u32], elem_pos: &[Vec3]) -> GasSample {
+    fn at(&self, e: usize, cell: u32, pos: &Vec3) -> GasSample {
         let f = self.fields;
-        let c = elem_cell[e] as usize;
+        let c = cell as usize;
         let mut u = f.u[c];
         if let Some(cc) = self.centres {
-            u += f.grad_u[c] * (elem_pos[e] - cc[c]);
+            u += f.grad_u[c] * (pos - cc[c]);
         }
         if let Some(fl) = self.fluct {
             u += fl[e];

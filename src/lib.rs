@@ -23,6 +23,7 @@
 //! - [`output`]: VTK/ParaView output and checkpoints.
 
 pub mod app;
+pub mod block;
 pub mod collide;
 pub mod config;
 pub mod coupled;

@@ -17,6 +17,7 @@
 //!
 //! The exchange with the gas solver (stage 8) is driven by [`crate::app`].
 
+use crate::block::{self, Block};
 use crate::collide::{CollisionStage, CollisionStats};
 use crate::coupling::{CellFields, CellNeighbours, Deposit, DepositStats, ElementData, GasCells};
 use crate::error::{Error, Result};
@@ -26,7 +27,7 @@ use crate::physics::{ForceSettings, ForceWorkspace, GasAt, GasSample};
 use crate::rng::{Purpose, stream};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
-use crate::walls::{WallSet, WallSettings, WallStats};
+use crate::walls::{WallChunk, WallSet, WallSettings, WallStats};
 use rand::RngExt;
 use std::time::{Duration, Instant};
 
@@ -160,6 +161,11 @@ pub struct Engine {
     pub keep_element_forces: bool,
     /// Whether the last step kept them (checked by the deposit).
     elements_kept: bool,
+    /// Run the particle stages block by block of particles where the scene
+    /// allows it ([`Engine::fused`]; true by default). The numbers are the
+    /// same either way; false runs them stage by stage (tests and
+    /// benchmarks compare the two).
+    pub fuse_stages: bool,
     // Reusable per-step buffers (sized once: no allocation inside a step).
     forces: ForceWorkspace,
     samples: Vec<GasSample>,
@@ -355,6 +361,7 @@ impl Engine {
             solids_stress: None,
             keep_element_forces: true,
             elements_kept: false,
+            fuse_stages: true,
             forces: ForceWorkspace::new(),
             samples: Vec::new(),
             elem_fluct: Vec::new(),
@@ -400,21 +407,29 @@ impl Engine {
 
     /// One particle step of length `dt`: the algorithm of section 2.
     pub fn step(&mut self, dt: f64) -> Result<()> {
-        stage!(self.times.locate, self.locate())?;
-        stage!(self.times.gather, self.gather(dt))?;
-        self.forces.skip_elements = !self.keep_element_forces;
-        stage!(self.times.forces, self.forces())?;
-        self.elements_kept = self.keep_element_forces;
-        if let (Some(ss), Some(mesh)) = (self.solids_stress.as_mut(), self.mesh.as_ref()) {
-            stage!(
-                self.times.forces,
-                ss.apply(mesh, &self.elem_volume, &mut self.cloud)
-            )?;
+        let fused = self.fused_schedule(dt);
+        let mut wstats = WallStats::default();
+        match fused {
+            None => {
+                stage!(self.times.locate, self.locate())?;
+                stage!(self.times.gather, self.gather(dt))?;
+                self.forces.skip_elements = !self.keep_element_forces;
+                stage!(self.times.forces, self.forces())?;
+                if let (Some(ss), Some(mesh)) = (self.solids_stress.as_mut(), self.mesh.as_ref()) {
+                    stage!(
+                        self.times.forces,
+                        ss.apply(mesh, &self.elem_volume, &mut self.cloud)
+                    )?;
+                }
+                stage!(
+                    self.times.integrate,
+                    crate::dynamics::advance(&mut self.cloud, &mut self.forces, dt)
+                )?;
+            }
+            // The same stages block by block (see fused_schedule).
+            Some(with_walls) => wstats = self.fused(dt, with_walls)?,
         }
-        stage!(
-            self.times.integrate,
-            crate::dynamics::advance(&mut self.cloud, &self.forces, dt)
-        )?;
+        self.elements_kept = self.keep_element_forces;
         let cstats = stage!(
             self.times.collide,
             self.collisions.run(
@@ -425,10 +440,12 @@ impl Engine {
                 self.seed
             )
         )?;
-        let wstats = stage!(
-            self.times.walls,
-            self.walls.run(&self.wall_settings, &mut self.cloud, dt)
-        );
+        if fused != Some(true) {
+            wstats = stage!(
+                self.times.walls,
+                self.walls.run(&self.wall_settings, &mut self.cloud, dt)
+            );
+        }
         self.counters.collisions += cstats.collisions;
         self.counters.wall_hits += wstats.hits;
         self.last_collisions = cstats;
@@ -439,12 +456,154 @@ impl Engine {
         Ok(())
     }
 
+    /// Whether this step can run stages 1-4 block by block of particles
+    /// ([`Self::fused`]), and stage 6 (walls) with them (`Some(true)`):
+    /// when none of them needs all particles at once. Each particle's
+    /// locate, forces and integration read only its own state and the gas,
+    /// and its wall impacts only its own state after the integration, so
+    /// running them per block gives the same numbers as running them stage
+    /// by stage. Stage by stage (`None`): without a mesh, with an analytic
+    /// gas (its stored samples), with turbulent dispersion (its eddies) or
+    /// with the solids stress (per-cell solid fractions of all particles).
+    /// Collisions pair particles across blocks, so with them the walls run
+    /// after the collisions, as their own stage.
+    fn fused_schedule(&self, dt: f64) -> Option<bool> {
+        let staged = !self.fuse_stages
+            || self.mesh.is_none()
+            || !matches!(self.gas, GasSource::Cells(_))
+            || !matches!(self.dispersion, Dispersion::None(_))
+            || self.solids_stress.is_some();
+        (!staged).then(|| !self.collisions.is_active(self.cloud.len(), dt))
+    }
+
+    /// Stages 1 (locate), 3 (forces) and 4 (integrate), and 6 (walls) when
+    /// `with_walls`, on each block of [`fused_leaf`] particles in turn,
+    /// the blocks in parallel: one pass over the particle arrays and one
+    /// hand-off to the thread pool per step ([`crate::block`]). Each stage's
+    /// timer gets its share of the pass's wall-clock time, in proportion to
+    /// the time the threads spent in it.
+    ///
+    /// A block with a particle outside the mesh stops after the locate; once
+    /// the pass is done the outflow policy places or rejects those
+    /// particles and the rest of their blocks' stages run.
+    fn fused(&mut self, dt: f64, with_walls: bool) -> Result<WallStats> {
+        let start = Instant::now();
+        let (Some(mesh), GasSource::Cells(fields)) = (self.mesh.as_ref(), &self.gas) else {
+            return Err(Error::Runtime(
+                "particle step: the fused stages need a mesh and cell gas fields".into(),
+            ));
+        };
+        if self.cloud.elem_cell.len() != self.cloud.elem_pos.len() {
+            return Err(Error::Runtime(format!(
+                "locate: {} element cells for {} element positions",
+                self.cloud.elem_cell.len(),
+                self.cloud.elem_pos.len()
+            )));
+        }
+        crate::physics::forces::check_lengths(&self.cloud)?;
+        self.forces.prepare(&self.cloud);
+        self.forces.skip_elements = !self.keep_element_forces;
+        crate::dynamics::check(&self.cloud, &self.forces, dt)?;
+        let with_walls = with_walls && !self.walls.is_empty();
+        if with_walls {
+            self.walls.prepare(&self.cloud.classes);
+        }
+        let gas = cell_gas(
+            fields,
+            self.gas_props.rho,
+            self.interpolation,
+            Some(mesh),
+            None,
+            self.cloud.n_elements_total(),
+        );
+        let crate::physics::ForceWorkspace {
+            elem_beta,
+            lin,
+            class_constants,
+            skip_elements,
+        } = &mut self.forces;
+        let forces = crate::physics::ForceCtx::new(
+            &gas,
+            class_constants,
+            &self.force_settings,
+            self.gravity,
+            !*skip_elements,
+            self.cloud.n_elements_total(),
+        )?;
+        let walls = with_walls.then_some((&self.walls, &self.wall_settings));
+        let (all, classes) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
+        // Stages 3, 4 and 6 of one block (also the rest of a block that
+        // stopped at a particle outside the mesh).
+        let advance = |mut b: Block, out: &mut FusedOut| -> Result<()> {
+            let t0 = Instant::now();
+            forces.block(b.reborrow())?;
+            let t1 = Instant::now();
+            crate::dynamics::advance_block(class_constants, b.reborrow(), dt)?;
+            let t2 = Instant::now();
+            if let Some((w, settings)) = walls {
+                let chunk = WallChunk {
+                    v: b.vel,
+                    w: b.omega,
+                    x: b.pos,
+                    q: b.q,
+                    class: b.class,
+                };
+                out.walls = out.walls.sum(w.chunk(settings, dt, chunk));
+            }
+            out.thread_time[1] += t1 - t0;
+            out.thread_time[2] += t2 - t1;
+            out.thread_time[3] += t2.elapsed();
+            Ok(())
+        };
+        let leaf = |mut b: Block| -> Result<FusedOut> {
+            let mut out = FusedOut::default();
+            let t0 = Instant::now();
+            let lost = crate::mesh::locate_block(mesh, classes, b.reborrow())?;
+            out.thread_time[0] = t0.elapsed();
+            if lost > 0 {
+                out.stopped.push(b.first..b.first + b.len());
+                return Ok(out);
+            }
+            advance(b, &mut out)?;
+            Ok(out)
+        };
+        let leaf_size = fused_leaf(all.len(), rayon::current_num_threads());
+        let mut out = block::for_each(all, leaf_size, &leaf, &FusedOut::sum)?;
+        if !out.stopped.is_empty() {
+            let at = StepAt {
+                seed: self.seed,
+                step: self.step,
+                time: self.time,
+            };
+            handle_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)?;
+            for r in std::mem::take(&mut out.stopped) {
+                let (all, _) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
+                advance(all.range(r)?, &mut out)?;
+            }
+        }
+        // Wall-clock time of the pass, shared out by the threads' times.
+        let wall = start.elapsed();
+        let busy: Duration = out.thread_time.iter().sum();
+        let share = |t: Duration| {
+            if busy.is_zero() {
+                Duration::ZERO
+            } else {
+                wall.mul_f64(t.as_secs_f64() / busy.as_secs_f64())
+            }
+        };
+        self.times.locate += share(out.thread_time[0]);
+        self.times.forces += share(out.thread_time[1]);
+        self.times.integrate += share(out.thread_time[2]);
+        self.times.walls += share(out.thread_time[3]);
+        Ok(out.walls)
+    }
+
     /// Stage 1: element positions from the rigid-body state, then their
     /// cells (walking from the previous cell: elements move less than a cell
     /// per step, and most stay in it, which [`Mesh::locate`] answers with its
     /// inner-box test). An element just outside (its centroid is inside) takes the
     /// centroid's cell; a particle whose centroid left the mesh goes to the
-    /// outflow policy. One pass per particle ([`locate_range`]).
+    /// outflow policy ([`crate::mesh::locate_block`]).
     fn locate(&mut self) -> Result<()> {
         let Some(mesh) = self.mesh.as_ref() else {
             // Unbounded analytic gas: positions only.
@@ -460,40 +619,25 @@ impl Engine {
             }
             return Ok(());
         };
-        let Cloud {
-            classes,
-            class,
-            pos,
-            q,
-            cell,
-            elem_start,
-            elem_cell,
-            elem_pos,
-            ..
-        } = &mut self.cloud;
-        if elem_cell.len() != elem_pos.len() {
+        if self.cloud.elem_cell.len() != self.cloud.elem_pos.len() {
             return Err(Error::Runtime(format!(
                 "locate: {} element cells for {} element positions",
-                elem_cell.len(),
-                elem_pos.len()
+                self.cloud.elem_cell.len(),
+                self.cloud.elem_pos.len()
             )));
         }
-        let ctx = LocateCtx {
-            mesh,
-            classes,
-            class,
-            pos,
-            q,
-            elem_start,
-        };
-        let out = LocateOut {
-            first: 0,
-            elem_first: 0,
-            cell,
-            elem_cell,
-            elem_pos,
-        };
-        let lost = locate_range(&ctx, out)?;
+        self.forces.prepare(&self.cloud);
+        let (all, classes) = Block::of(
+            &mut self.cloud,
+            &mut self.forces.lin,
+            &mut self.forces.elem_beta,
+        )?;
+        let lost = block::for_each(
+            all,
+            LOCATE_LEAF,
+            &|b| crate::mesh::locate_block(mesh, classes, b),
+            &|a, b| a + b,
+        )?;
         if lost > 0 {
             self.handle_outflow()?;
         }
@@ -502,63 +646,12 @@ impl Engine {
 
     fn handle_outflow(&mut self) -> Result<()> {
         let mesh = self.mesh.as_ref().expect("outflow needs a mesh");
-        for i in 0..self.cloud.len() {
-            if self.cloud.cell[i] != u32::MAX {
-                continue;
-            }
-            match self.outflow {
-                Outflow::Error => {
-                    return Err(Error::Runtime(format!(
-                        "particle {} left the domain at {:?} (time {} s); a closed bed \
-                         expects none to leave (check the wall patches of constant/polyMesh/boundary)",
-                        self.cloud.id[i], self.cloud.pos[i], self.time
-                    )));
-                }
-                Outflow::Recycle { lo, hi } => {
-                    let mut rng = stream(
-                        self.seed,
-                        Purpose::Injection,
-                        self.cloud.id[i],
-                        self.step + 1,
-                    );
-                    let mut placed = false;
-                    for _ in 0..1000 {
-                        let x = Vec3::new(
-                            lo.x + (hi.x - lo.x) * rng.random::<f64>(),
-                            lo.y + (hi.y - lo.y) * rng.random::<f64>(),
-                            lo.z + (hi.z - lo.z) * rng.random::<f64>(),
-                        );
-                        if let Some(c) = mesh.locate(&x, None) {
-                            self.cloud.pos[i] = x;
-                            self.cloud.vel[i] = Vec3::zeros();
-                            self.cloud.omega[i] = Vec3::zeros();
-                            self.cloud.cell[i] = c;
-                            let cl = self.cloud.class_of(i).clone();
-                            let a = self.cloud.axis(i);
-                            for (j, e) in self.cloud.elements(i).enumerate() {
-                                let p = x + crate::physics::elements::element_offset(
-                                    cl.length,
-                                    cl.n_elements,
-                                    j,
-                                ) * a;
-                                self.cloud.elem_pos[e] = p;
-                                self.cloud.elem_cell[e] = mesh.locate(&p, Some(c)).unwrap_or(c);
-                            }
-                            placed = true;
-                            break;
-                        }
-                    }
-                    if !placed {
-                        return Err(Error::Runtime(format!(
-                            "cannot recycle particle {}: the injection box {lo:?}..{hi:?} is outside the mesh",
-                            self.cloud.id[i]
-                        )));
-                    }
-                    self.counters.recycled += 1;
-                }
-            }
-        }
-        Ok(())
+        let at = StepAt {
+            seed: self.seed,
+            step: self.step,
+            time: self.time,
+        };
+        handle_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)
     }
 
     /// The gas at element `e` without the turbulent fluctuation (the
@@ -573,7 +666,7 @@ impl Engine {
                 None,
                 self.cloud.n_elements_total(),
             )
-            .at(e, &self.cloud.elem_cell, &self.cloud.elem_pos),
+            .at(e, self.cloud.elem_cell[e], &self.cloud.elem_pos[e]),
             GasSource::Analytic(_) => self.samples[e],
         }
     }
@@ -753,123 +846,114 @@ fn cell_gas<'a>(
     }
 }
 
-/// What the locate stage reads (per particle).
-struct LocateCtx<'a> {
-    mesh: &'a Mesh,
-    classes: &'a [crate::state::ParticleClass],
-    class: &'a [u32],
-    pos: &'a [Vec3],
-    q: &'a [crate::state::Quat],
-    elem_start: &'a [u32],
+/// Particles per block of the fused stages ([`Engine::fused`]): at least
+/// 8 blocks per thread, so that a thread that starts late (waking a
+/// sleeping worker took 25-35 us on the 2-core test machine) or finishes
+/// early steals blocks from the other instead of waiting for it, and
+/// between 64 and 256 cylinders (of 4 elements, 11-50 us of work: far above
+/// the cost of a task, and at most ~90 kB of particle and element data,
+/// which stays in the cache from the locate to the walls). Measured with
+/// step_best, 1e3 cylinders on 2 threads: blocks of 256 gave 25 M
+/// element-steps/s, of 64 gave 29-38 M; 1e4: 31 and 40 M.
+fn fused_leaf(n: usize, threads: usize) -> usize {
+    (n / (8 * threads.max(1))).clamp(64, 256)
 }
 
-/// Particles per sequential leaf of the parallel locate (a leaf of 1024
-/// cylinders is ~10 us of work: far above rayon's per-task cost, and 1e3
-/// cylinders stay on one thread).
+/// What the blocks of [`Engine::fused`] report: their wall impacts, the
+/// thread time spent in locate, forces, integrate and walls, and the
+/// particle ranges of blocks that stopped after the locate (a particle
+/// outside the mesh; empty, so not allocated, in the common case).
+#[derive(Default)]
+struct FusedOut {
+    walls: WallStats,
+    thread_time: [Duration; 4],
+    stopped: Vec<std::ops::Range<usize>>,
+}
+
+impl FusedOut {
+    fn sum(mut a: FusedOut, b: FusedOut) -> FusedOut {
+        a.walls = a.walls.sum(b.walls);
+        for (x, y) in a.thread_time.iter_mut().zip(b.thread_time) {
+            *x += y;
+        }
+        a.stopped.extend(b.stopped);
+        a
+    }
+}
+
+/// Particles per sequential leaf of the staged locate (a leaf of 1024
+/// cylinders is ~10 us of work: far above rayon's per-task cost).
 const LOCATE_LEAF: usize = 1024;
 
-/// Locates particles `first..first + cell.len()` (their centroid cells in
-/// `cell`) and their elements (`elem_cell`, `elem_pos`, whose first entry is
-/// element `elem_first`), splitting in halves on the rayon pool. Returns
-/// the number of particles whose centroid left the mesh.
-///
-/// Per particle the axis is computed once and each element is located from
-/// its own previous cell (the centroid's when it has none), falling back to
-/// the centroid's cell when the element is outside the mesh: the same
-/// answers as locating every element on its own, without a search for the
-/// element's particle.
-fn locate_range(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
-    let n = out.cell.len();
-    if n > LOCATE_LEAF {
-        let LocateOut {
-            first,
-            elem_first,
-            cell,
-            elem_cell,
-            elem_pos,
-        } = out;
-        let mid = n / 2;
-        let e_mid = (ctx.elem_start[first + mid] as usize)
-            .checked_sub(elem_first)
-            .filter(|&e| e <= elem_cell.len())
-            .ok_or_else(|| locate_layout_error(first + mid))?;
-        let (c0, c1) = cell.split_at_mut(mid);
-        let (ec0, ec1) = elem_cell.split_at_mut(e_mid);
-        let (ep0, ep1) = elem_pos.split_at_mut(e_mid);
-        let a = LocateOut {
-            first,
-            elem_first,
-            cell: c0,
-            elem_cell: ec0,
-            elem_pos: ep0,
-        };
-        let b = LocateOut {
-            first: first + mid,
-            elem_first: elem_first + e_mid,
-            cell: c1,
-            elem_cell: ec1,
-            elem_pos: ep1,
-        };
-        let (a, b) = rayon::join(|| locate_range(ctx, a), || locate_range(ctx, b));
-        return Ok(a? + b?);
-    }
-    locate_leaf(ctx, out)
+/// Which step a stage runs in: the run's seed, the step index and the time
+/// at its start (for random streams and messages).
+#[derive(Clone, Copy)]
+struct StepAt {
+    seed: u64,
+    step: u64,
+    time: f64,
 }
 
-/// What the locate stage writes for particles `first..first + cell.len()`:
-/// their centroid cells and their elements' cells and positions (element
-/// `elem_first` first).
-struct LocateOut<'a> {
-    first: usize,
-    elem_first: usize,
-    cell: &'a mut [u32],
-    elem_cell: &'a mut [u32],
-    elem_pos: &'a mut [Vec3],
-}
-
-fn locate_layout_error(i: usize) -> Error {
-    Error::Runtime(format!(
-        "locate: elements of particle {i} are not contiguous in particle order"
-    ))
-}
-
-/// One sequential leaf of [`locate_range`].
-fn locate_leaf(ctx: &LocateCtx, out: LocateOut) -> Result<usize> {
-    let (first, elem_first) = (out.first, out.elem_first);
-    let (cell, elem_cell, elem_pos) = (out.cell, out.elem_cell, out.elem_pos);
-    let layout = locate_layout_error;
-    let mesh = ctx.mesh;
-    let mut lost = 0;
-    for (k, ci) in cell.iter_mut().enumerate() {
-        let i = first + k;
-        let hint = (*ci != u32::MAX).then_some(*ci);
-        *ci = mesh.locate(&ctx.pos[i], hint).unwrap_or(u32::MAX);
-        lost += usize::from(*ci == u32::MAX);
-        let cl = ctx
-            .classes
-            .get(ctx.class[i] as usize)
-            .ok_or_else(|| Error::Runtime(format!("locate: particle {i} of unknown class")))?;
-        let e0 = (ctx.elem_start[i] as usize)
-            .checked_sub(elem_first)
-            .ok_or_else(|| layout(i))?;
-        let range = e0..e0 + cl.n_elements;
-        let (Some(ecs), Some(eps)) = (elem_cell.get_mut(range.clone()), elem_pos.get_mut(range))
-        else {
-            return Err(layout(i));
-        };
-        let a = crate::dynamics::rotation::axis(&ctx.q[i]);
-        let (s0, ds) =
-            crate::physics::elements::offset_steps(cl.length, 1.0 / cl.n_elements.max(1) as f64);
-        let centroid_cell = *ci;
-        for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
-            *ep = ctx.pos[i] + (s0 + f64::from(j as u32) * ds) * a;
-            let hint = if *ec != u32::MAX {
-                Some(*ec)
-            } else {
-                (centroid_cell != u32::MAX).then_some(centroid_cell)
-            };
-            *ec = mesh.locate(ep, hint).unwrap_or(centroid_cell);
+/// The outflow policy for the particles whose centroid left the mesh
+/// (`cell == u32::MAX` after the locate): put back into the injection box,
+/// or an error naming the particle.
+fn handle_outflow(
+    mesh: &Mesh,
+    outflow: Outflow,
+    at: StepAt,
+    cloud: &mut Cloud,
+    counters: &mut RunCounters,
+) -> Result<()> {
+    for i in 0..cloud.len() {
+        if cloud.cell[i] != u32::MAX {
+            continue;
+        }
+        match outflow {
+            Outflow::Error => {
+                return Err(Error::Runtime(format!(
+                    "particle {} left the domain at {:?} (time {} s); a closed bed \
+                     expects none to leave (check the wall patches of constant/polyMesh/boundary)",
+                    cloud.id[i], cloud.pos[i], at.time
+                )));
+            }
+            Outflow::Recycle { lo, hi } => {
+                let mut rng = stream(at.seed, Purpose::Injection, cloud.id[i], at.step + 1);
+                let mut placed = false;
+                for _ in 0..1000 {
+                    let x = Vec3::new(
+                        lo.x + (hi.x - lo.x) * rng.random::<f64>(),
+                        lo.y + (hi.y - lo.y) * rng.random::<f64>(),
+                        lo.z + (hi.z - lo.z) * rng.random::<f64>(),
+                    );
+                    if let Some(c) = mesh.locate(&x, None) {
+                        cloud.pos[i] = x;
+                        cloud.vel[i] = Vec3::zeros();
+                        cloud.omega[i] = Vec3::zeros();
+                        cloud.cell[i] = c;
+                        let cl = cloud.class_of(i).clone();
+                        let a = cloud.axis(i);
+                        for (j, e) in cloud.elements(i).enumerate() {
+                            let p = x + crate::physics::elements::element_offset(
+                                cl.length,
+                                cl.n_elements,
+                                j,
+                            ) * a;
+                            cloud.elem_pos[e] = p;
+                            cloud.elem_cell[e] = mesh.locate(&p, Some(c)).unwrap_or(c);
+                        }
+                        placed = true;
+                        break;
+                    }
+                }
+                if !placed {
+                    return Err(Error::Runtime(format!(
+                        "cannot recycle particle {}: the injection box {lo:?}..{hi:?} is outside the mesh",
+                        cloud.id[i]
+                    )));
+                }
+                counters.recycled += 1;
+            }
         }
     }
-    Ok(lost)
+    Ok(())
 }

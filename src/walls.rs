@@ -136,12 +136,12 @@ struct Face {
 
 /// One task's particles: velocities, body angular velocities (both
 /// changed by impacts), positions, orientations and classes.
-struct WallChunk<'a> {
-    v: &'a mut [Vec3],
-    w: &'a mut [Vec3],
-    x: &'a [Vec3],
-    q: &'a [crate::state::Quat],
-    class: &'a [u32],
+pub struct WallChunk<'a> {
+    pub v: &'a mut [Vec3],
+    pub w: &'a mut [Vec3],
+    pub x: &'a [Vec3],
+    pub q: &'a [crate::state::Quat],
+    pub class: &'a [u32],
 }
 
 /// Particles per parallel task of [`WallSet::run`]: most leave at the
@@ -422,12 +422,7 @@ impl WallSet {
         if self.is_empty() || cloud.is_empty() {
             return WallStats::default();
         }
-        self.shapes.clear();
-        self.shapes.extend(cloud.classes.iter().map(BodyShape::of));
-        let law = ImpactLaw {
-            restitution: settings.restitution,
-            friction: settings.friction,
-        };
+        self.prepare(&cloud.classes);
         let this = &*self;
         let Cloud {
             vel,
@@ -445,12 +440,24 @@ impl WallSet {
             class.par_chunks(WALL_TASK),
         )
             .into_par_iter()
-            .map(|(v, w, x, q, class)| this.task(&law, dt, WallChunk { v, w, x, q, class }))
+            .map(|(v, w, x, q, class)| this.chunk(settings, dt, WallChunk { v, w, x, q, class }))
             .reduce(WallStats::default, WallStats::sum)
     }
 
-    /// One task of [`Self::run`], sequentially.
-    fn task(&self, law: &ImpactLaw, dt: f64, chunk: WallChunk) -> WallStats {
+    /// The per-class contact shapes for [`Self::chunk`] (done by
+    /// [`Self::run`]; callers of `chunk` call it once per step).
+    pub fn prepare(&mut self, classes: &[crate::state::ParticleClass]) {
+        self.shapes.clear();
+        self.shapes.extend(classes.iter().map(BodyShape::of));
+    }
+
+    /// The wall impacts of one chunk of particles, sequentially (after
+    /// [`Self::prepare`] for their classes).
+    pub fn chunk(&self, settings: &WallSettings, dt: f64, chunk: WallChunk) -> WallStats {
+        let law = ImpactLaw {
+            restitution: settings.restitution,
+            friction: settings.friction,
+        };
         let WallChunk { v, w, x, q, class } = chunk;
         let mut stats = WallStats::default();
         for k in 0..v.len() {
@@ -460,7 +467,7 @@ impl WallSet {
             {
                 continue;
             }
-            stats = stats.sum(self.particle(shape, &x[k], &q[k], &mut v[k], &mut w[k], dt, law));
+            stats = stats.sum(self.particle(shape, &x[k], &q[k], &mut v[k], &mut w[k], dt, &law));
         }
         stats
     }

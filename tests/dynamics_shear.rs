@@ -66,7 +66,7 @@ fn needle(rotational_resistance: bool) {
             g.u = Vec3::new(gamma * x.y, 0.0, 0.0);
         }
         compute_forces(&mut c, &gas, &settings, Vec3::zeros(), &mut ws).unwrap();
-        advance(&mut c, &ws, dt).unwrap();
+        advance(&mut c, &mut ws, dt).unwrap();
         if step % 1000 == 0 {
             let a = c.axis(0);
             let t = step as f64 * dt;

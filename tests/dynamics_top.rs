@@ -59,7 +59,7 @@ fn torque_free_symmetric_top() {
         let mut ang = euler_angles(&c.q[0]);
         let (mut psi, mut phi) = (0.0, 0.0);
         for _ in 0..periods * steps_per_period {
-            advance(&mut c, &ws, dt).unwrap();
+            advance(&mut c, &mut ws, dt).unwrap();
             let a = euler_angles(&c.q[0]);
             assert!(
                 (a.theta - theta0).abs() < 1e-10 * theta0,

@@ -70,16 +70,16 @@ fn cell_gas_gives_the_cell_value_or_the_linear_field() {
     for e in 0..pos.len() {
         let c = cells[e] as usize;
         let exact = u_exact(&pos[e]);
-        let g = cell.at(e, &cells, &pos);
+        let g = cell.at(e, cells[e], &pos[e]);
         assert_eq!(g.u, f.u[c], "cell value at element {e}");
         assert_eq!((g.alpha, g.rho, g.mu), (1.0, 1.2, 1.2 * 1.5e-5));
         worst_cell_error = worst_cell_error.max((g.u - exact).norm());
-        let l = linear.at(e, &cells, &pos).u;
+        let l = linear.at(e, cells[e], &pos[e]).u;
         assert!(
             (l - exact).norm() < 1e-12 * exact.norm(),
             "linear at {e}: {l} vs {exact}"
         );
-        let t = turbulent.at(e, &cells, &pos).u;
+        let t = turbulent.at(e, cells[e], &pos[e]).u;
         assert!(
             (t - (exact + fluct[e])).norm() < 1e-12 * exact.norm(),
             "fluctuation at {e}"

@@ -42,7 +42,7 @@ fn settle(
     let mut hist = Vec::with_capacity(steps);
     for _ in 0..steps {
         compute_forces(cloud, &samples, settings, gravity, &mut ws).unwrap();
-        advance(cloud, &ws, dt).unwrap();
+        advance(cloud, &mut ws, dt).unwrap();
         hist.push(cloud.vel[0].z);
     }
     hist

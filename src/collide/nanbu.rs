@@ -262,6 +262,12 @@ impl CollisionStage {
         &self.settings
     }
 
+    /// Whether [`Self::run`] does anything for a cloud of `n` particles
+    /// over `dt`.
+    pub fn is_active(&self, n: usize, dt: f64) -> bool {
+        self.settings.collision_model != CollisionModel::None && n >= 2 && dt > 0.0
+    }
+
     /// Collide the particles of every cell over `dt`. `cell_volumes` are the
     /// mesh cell volumes (Mesh mode; unused in Grid mode). `step` and `seed`
     /// select the random streams.
@@ -273,7 +279,7 @@ impl CollisionStage {
         step: u64,
         seed: u64,
     ) -> Result<CollisionStats> {
-        if self.settings.collision_model == CollisionModel::None || cloud.len() < 2 || dt <= 0.0 {
+        if !self.is_active(cloud.len(), dt) {
             return Ok(CollisionStats::default());
         }
         self.shapes.clear();

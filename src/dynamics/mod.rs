@@ -9,17 +9,37 @@ pub mod translation;
 
 pub use euler::{EulerAngles, euler_angles, quat_from_euler};
 
+use crate::block::{self, Block};
 use crate::error::{Error, Result};
 use crate::lanes::{F, Q, V3};
+use crate::physics::ForceWorkspace;
 use crate::physics::drag::ClassConstants;
-use crate::physics::{ForceWorkspace, Linearisation};
-use crate::state::{Cloud, Quat, Vec3};
-use rayon::prelude::*;
+use crate::state::Cloud;
 
 /// Advance every particle by `dt` with the forces and torques in
 /// `cloud.force`/`cloud.torque` and the linearisation in `ws.lin` (both from
 /// [`crate::physics::compute_forces`] of this step).
-pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
+pub fn advance(cloud: &mut Cloud, ws: &mut ForceWorkspace, dt: f64) -> Result<()> {
+    check(cloud, ws, dt)?;
+    let ForceWorkspace {
+        elem_beta,
+        lin,
+        class_constants,
+        ..
+    } = ws;
+    let (all, _) = Block::of(cloud, lin, elem_beta)?;
+    block::for_each(
+        all,
+        TASK,
+        &|b| advance_block(class_constants, b, dt),
+        &|(), ()| (),
+    )
+}
+
+/// The checks of [`advance`], for callers that run [`advance_block`]
+/// themselves: a positive finite step, the linearisation and class
+/// constants of this cloud.
+pub fn check(cloud: &Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
     if !(dt > 0.0 && dt.is_finite()) {
         return Err(Error::Runtime(format!(
             "dynamics: time step {dt}, expected > 0"
@@ -38,95 +58,49 @@ pub fn advance(cloud: &mut Cloud, ws: &ForceWorkspace, dt: f64) -> Result<()> {
             "dynamics: class constants out of date (call compute_forces first)".into(),
         ));
     }
-    let Cloud {
-        class,
-        pos,
-        vel,
-        q,
-        omega,
-        force,
-        torque,
-        ..
-    } = cloud;
-    let consts = &ws.class_constants;
-    (
-        pos.par_chunks_mut(TASK),
-        vel.par_chunks_mut(TASK),
-        q.par_chunks_mut(TASK),
-        omega.par_chunks_mut(TASK),
-        force.par_chunks(TASK),
-        torque.par_chunks(TASK),
-        class.par_chunks(TASK),
-        ws.lin.par_chunks(TASK),
-    )
-        .into_par_iter()
-        .try_for_each(|(x, v, q, om, f, t, c, lin)| {
-            let task = Task {
-                x,
-                v,
-                q,
-                om,
-                f,
-                t,
-                class: c,
-                lin,
-            };
-            run_task(consts, task, dt)
-        })
+    Ok(())
 }
 
 /// Particles per parallel task (~120 us): smaller ones cost more in waking
 /// the other thread than they share (step_best bench).
 const TASK: usize = 2048;
 
-/// One task's slices of the particle arrays (equal lengths, from the
-/// zipped chunks).
-struct Task<'a> {
-    x: &'a mut [Vec3],
-    v: &'a mut [Vec3],
-    q: &'a mut [Quat],
-    om: &'a mut [Vec3],
-    f: &'a [Vec3],
-    t: &'a [Vec3],
-    class: &'a [u32],
-    lin: &'a [Linearisation],
-}
-
-/// One task's particles, sequentially: in groups of LANES side by side
+/// One block's particles, sequentially: in groups of LANES side by side
 /// (crate::lanes: the rotation step is one long dependency chain per
 /// particle), the rest one by one. Both are [`advance_group`], so a particle
 /// gets the same bits either way.
-fn run_task(consts: &[ClassConstants], mut task: Task, dt: f64) -> Result<()> {
-    let n = task.x.len();
+pub fn advance_block(consts: &[ClassConstants], mut b: Block, dt: f64) -> Result<()> {
+    let n = b.len();
     let mut k0 = 0;
     while k0 + LANES <= n {
-        advance_group::<LANES>(consts, &mut task, k0, dt)?;
+        advance_group::<LANES>(consts, &mut b, k0, dt)?;
         k0 += LANES;
     }
     for k in k0..n {
-        advance_group::<1>(consts, &mut task, k, dt)?;
+        advance_group::<1>(consts, &mut b, k, dt)?;
     }
     Ok(())
 }
 
-/// Particles `k0..k0 + N` of `task`, side by side.
+/// Particles `k0..k0 + N` of block `b`, side by side.
 #[inline(always)]
 fn advance_group<const N: usize>(
     consts: &[ClassConstants],
-    task: &mut Task,
+    b: &mut Block,
     k0: usize,
     dt: f64,
 ) -> Result<()> {
-    let Task {
-        x,
-        v,
+    let Block {
+        pos: x,
+        vel: v,
         q,
-        om,
-        f,
-        t,
+        omega: om,
+        force: f,
+        torque: t,
         class,
         lin,
-    } = task;
+        ..
+    } = b;
     let mut cl = [class_of(consts, class[k0])?; N];
     for (j, c) in cl.iter_mut().enumerate() {
         *c = class_of(consts, class[k0 + j])?;

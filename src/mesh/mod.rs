@@ -11,10 +11,12 @@
 mod box_mesh;
 mod geometry;
 mod locate;
+mod particles;
 mod read;
 
 pub use locate::{Grid, LOCATE_WALK_STEPS};
 use locate::{HalfFace, inner_boxes};
+pub use particles::locate_block;
 
 use crate::error::{Error, Result};
 use crate::state::Vec3;

@@ -6,6 +6,7 @@
 
 use super::drag::{self, ClassConstants, GasLanes, GasState, LANES};
 use super::{ElementBeta, ElementDrag, ForceSettings, ForceWorkspace, GasSample, Linearisation};
+use crate::block::{self, Block};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
 
@@ -45,55 +46,24 @@ pub fn compute_forces_at<G: GasAt>(
     gravity: Vec3,
     ws: &mut ForceWorkspace,
 ) -> Result<()> {
-    if gas.len() != cloud.n_elements_total() {
-        return Err(Error::Runtime(format!(
-            "force stage: {} gas samples for {} elements",
-            gas.len(),
-            cloud.n_elements_total()
-        )));
-    }
     check_lengths(cloud)?;
     ws.prepare(cloud);
-    let Cloud {
-        classes: _,
-        id,
-        class,
-        vel,
-        q,
-        omega,
-        elem_start,
-        elem_force,
-        elem_cell,
-        elem_pos,
-        force,
-        torque,
-        ..
-    } = cloud;
-    let ctx = Ctx {
-        id,
-        class,
-        vel,
-        q,
-        omega,
-        elem_start,
-        elem_cell,
-        elem_pos,
+    let ForceWorkspace {
+        elem_beta,
+        lin,
+        class_constants,
+        skip_elements,
+    } = ws;
+    let ctx = ForceCtx::new(
         gas,
-        cc: &ws.class_constants,
+        class_constants,
         settings,
         gravity,
-        store_elements: !ws.skip_elements,
-    };
-    let out = Out {
-        first: 0,
-        elem_first: 0,
-        force,
-        torque,
-        lin: &mut ws.lin,
-        elem_force,
-        elem_beta: &mut ws.elem_beta,
-    };
-    run(&ctx, out)
+        !*skip_elements,
+        cloud.n_elements_total(),
+    )?;
+    let (all, _) = Block::of(cloud, lin, elem_beta)?;
+    block::for_each(all, LEAF, &|b| ctx.block(b), &|(), ()| ())
 }
 
 /// All per-particle arrays of the cloud must have the same length.
@@ -118,14 +88,14 @@ pub(crate) fn check_lengths(c: &Cloud) -> Result<()> {
 }
 
 /// The gas at the elements, as the force stage reads it: element `e`
-/// (global index) with its cell `elem_cell[e]` and position `elem_pos[e]`.
+/// (cloud index) in cell `cell` at position `pos`.
 pub trait GasAt: Sync {
     /// Number of elements served.
     fn len(&self) -> usize;
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
-    fn at(&self, e: usize, elem_cell: &[u32], elem_pos: &[Vec3]) -> GasSample;
+    fn at(&self, e: usize, cell: u32, pos: &Vec3) -> GasSample;
 }
 
 /// One stored sample per element (tests, analytic gas).
@@ -134,20 +104,14 @@ impl GasAt for &[GasSample] {
         <[GasSample]>::len(self)
     }
     #[inline(always)]
-    fn at(&self, e: usize, _: &[u32], _: &[Vec3]) -> GasSample {
+    fn at(&self, e: usize, _: u32, _: &Vec3) -> GasSample {
         self[e]
     }
 }
 
-struct Ctx<'a, G> {
-    id: &'a [u64],
-    class: &'a [u32],
-    vel: &'a [Vec3],
-    q: &'a [Quat],
-    omega: &'a [Vec3],
-    elem_start: &'a [u32],
-    elem_cell: &'a [u32],
-    elem_pos: &'a [Vec3],
+/// What the force stage reads besides the particles: the gas, the class
+/// constants and the settings.
+pub struct ForceCtx<'a, G> {
     gas: &'a G,
     cc: &'a [ClassConstants],
     settings: &'a ForceSettings,
@@ -155,101 +119,115 @@ struct Ctx<'a, G> {
     store_elements: bool,
 }
 
-struct Out<'a> {
-    first: usize,
-    elem_first: usize,
-    force: &'a mut [Vec3],
-    torque: &'a mut [Vec3],
-    lin: &'a mut [Linearisation],
-    elem_force: &'a mut [Vec3],
-    elem_beta: &'a mut [ElementBeta],
+impl<'a, G: GasAt> ForceCtx<'a, G> {
+    /// The force stage's inputs for a cloud of `n_elements` elements, with
+    /// the class constants of [`ForceWorkspace::prepare`]; `store_elements`
+    /// writes each element's force and drag coefficients (for the deposit).
+    pub fn new(
+        gas: &'a G,
+        cc: &'a [ClassConstants],
+        settings: &'a ForceSettings,
+        gravity: Vec3,
+        store_elements: bool,
+        n_elements: usize,
+    ) -> Result<Self> {
+        if gas.len() != n_elements {
+            return Err(Error::Runtime(format!(
+                "force stage: {} gas samples for {n_elements} elements",
+                gas.len(),
+            )));
+        }
+        Ok(ForceCtx {
+            gas,
+            cc,
+            settings,
+            gravity,
+            store_elements,
+        })
+    }
+
+    /// The forces of one block's particles, sequentially.
+    pub fn block(&self, b: Block) -> Result<()> {
+        let Block {
+            first: _,
+            elem_first,
+            id,
+            class,
+            elem_start,
+            pos: _,
+            vel,
+            q,
+            omega,
+            cell: _,
+            force,
+            torque,
+            lin,
+            elem_cell,
+            elem_pos,
+            elem_force,
+            elem_beta,
+        } = b;
+        // What the particles read, as one struct of slices indexed by the
+        // block's particle k and element e (as OpenFOAM's fields): copies
+        // of each particle's state or per-particle sub-slices went through
+        // the stack, 18 more stores per particle and 1-4 ns per element
+        // (callgrind, perf annotate: a failed store-to-load forwarding).
+        let read = BlockIn {
+            id,
+            vel,
+            q,
+            omega,
+            elem_cell,
+            elem_pos,
+        };
+        for k in 0..force.len() {
+            let cc = self
+                .cc
+                .get(class[k] as usize)
+                .ok_or_else(|| Error::Runtime(format!("particle {}: unknown class", id[k])))?;
+            let n = cc.n_elements;
+            let e0 = (elem_start[k] as usize)
+                .checked_sub(elem_first)
+                .filter(|&e| e + n <= elem_cell.len())
+                .ok_or_else(|| layout_error(id[k]))?;
+            let range = e0..e0 + n;
+            let g0 = elem_first + e0;
+            if g0 + n > self.gas.len() {
+                return Err(Error::Runtime(format!(
+                    "force stage: elements of particle {} beyond the gas samples",
+                    id[k]
+                )));
+            }
+            particle(
+                self,
+                cc,
+                &read,
+                (k, e0, g0),
+                &mut elem_force[range.clone()],
+                &mut elem_beta[range],
+                (&mut force[k], &mut torque[k], &mut lin[k]),
+            )?;
+        }
+        Ok(())
+    }
 }
 
-fn layout_error(i: usize) -> Error {
+fn layout_error(id: u64) -> Error {
     Error::Runtime(format!(
-        "force stage: elements of particle {i} are not contiguous in particle order"
+        "force stage: elements of particle {id} are not contiguous in particle order"
     ))
 }
 
-fn run<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
-    let n = out.force.len();
-    if n <= LEAF {
-        return leaf(ctx, out);
-    }
-    let mid = n / 2;
-    let i_mid = out.first + mid;
-    let e_mid = (ctx.elem_start[i_mid] as usize)
-        .checked_sub(out.elem_first)
-        .filter(|&e| e <= out.elem_force.len())
-        .ok_or_else(|| layout_error(i_mid))?;
-    let Out {
-        first,
-        elem_first,
-        force,
-        torque,
-        lin,
-        elem_force,
-        elem_beta,
-    } = out;
-    let (f0, f1) = force.split_at_mut(mid);
-    let (t0, t1) = torque.split_at_mut(mid);
-    let (l0, l1) = lin.split_at_mut(mid);
-    let (ef0, ef1) = elem_force.split_at_mut(e_mid);
-    let (eb0, eb1) = elem_beta.split_at_mut(e_mid);
-    let a = Out {
-        first,
-        elem_first,
-        force: f0,
-        torque: t0,
-        lin: l0,
-        elem_force: ef0,
-        elem_beta: eb0,
-    };
-    let b = Out {
-        first: i_mid,
-        elem_first: elem_first + e_mid,
-        force: f1,
-        torque: t1,
-        lin: l1,
-        elem_force: ef1,
-        elem_beta: eb1,
-    };
-    let (ra, rb) = rayon::join(|| run(ctx, a), || run(ctx, b));
-    ra.and(rb)
-}
-
-/// One sequential leaf.
-fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
-    for k in 0..out.force.len() {
-        let i = out.first + k;
-        let cc = ctx
-            .cc
-            .get(ctx.class[i] as usize)
-            .ok_or_else(|| Error::Runtime(format!("particle {}: unknown class", ctx.id[i])))?;
-        let n = cc.n_elements;
-        let e0 = (ctx.elem_start[i] as usize)
-            .checked_sub(out.elem_first)
-            .ok_or_else(|| layout_error(i))?;
-        let range = e0..e0 + n;
-        let g0 = out.elem_first + e0;
-        let (Some(ef), Some(eb), true) = (
-            out.elem_force.get_mut(range.clone()),
-            out.elem_beta.get_mut(range),
-            g0 + n <= ctx.gas.len(),
-        ) else {
-            return Err(layout_error(i));
-        };
-        particle(
-            ctx,
-            cc,
-            i,
-            g0,
-            ef,
-            eb,
-            (&mut out.force[k], &mut out.torque[k], &mut out.lin[k]),
-        )?;
-    }
-    Ok(())
+/// The particle state the force stage reads, for one block: velocity,
+/// orientation, body-frame angular velocity per particle, cell and
+/// position per element.
+struct BlockIn<'a> {
+    id: &'a [u64],
+    vel: &'a [Vec3],
+    q: &'a [Quat],
+    omega: &'a [Vec3],
+    elem_cell: &'a [u32],
+    elem_pos: &'a [Vec3],
 }
 
 /// One particle: writes its force, torque and linearisation into `out`
@@ -259,19 +237,19 @@ fn leaf<G: GasAt>(ctx: &Ctx<G>, out: Out) -> Result<()> {
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
 fn particle<G: GasAt>(
-    ctx: &Ctx<G>,
+    ctx: &ForceCtx<G>,
     cc: &ClassConstants,
-    i: usize,
-    g0: usize,
+    p: &BlockIn,
+    (i, e0, g0): (usize, usize, usize),
     elem_force: &mut [Vec3],
     elem_beta: &mut [ElementBeta],
     out: (&mut Vec3, &mut Vec3, &mut Linearisation),
 ) -> Result<()> {
     let s = ctx.settings;
-    let q = ctx.q[i];
+    let q = p.q[i];
     let a = crate::dynamics::rotation::axis(&q);
-    let om = q * ctx.omega[i];
-    let v = ctx.vel[i];
+    let om = q * p.omega[i];
+    let v = p.vel[i];
     let n = cc.n_elements;
     let inv_n = cc.inv_n;
     // Element centres s_j = L ((j + 1/2)/N - 1/2) as s0 + j ds, the locate
@@ -307,7 +285,7 @@ fn particle<G: GasAt>(
         let mut bad = false;
         for k in 0..LANES {
             let j = base + k.min(m - 1);
-            let g = ctx.gas.at(g0 + j, ctx.elem_cell, ctx.elem_pos);
+            let g = ctx.gas.at(g0 + j, p.elem_cell[e0 + j], &p.elem_pos[e0 + j]);
             bad |= !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0);
             gas.set(k, GasState::new(g.alpha, g.rho, g.mu));
             u[k] = g.u;
@@ -326,7 +304,7 @@ fn particle<G: GasAt>(
             return Err(Error::Runtime(format!(
                 "particle {} element {}: gas sample alpha = {}, rho = {}, mu = {}; \
                  expected 0 < alpha <= 1, rho > 0, mu > 0",
-                ctx.id[i],
+                p.id[i],
                 base + k,
                 gas.alpha[k],
                 gas.rho[k],
@@ -438,7 +416,7 @@ fn particle<G: GasAt>(
     if !(f.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite())) {
         return Err(Error::Runtime(format!(
             "particle {}: non-finite hydrodynamic force or torque (force {f:?}, torque {t:?})",
-            ctx.id[i]
+            p.id[i]
         )));
     }
     *out.0 = f;

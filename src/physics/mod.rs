@@ -56,12 +56,12 @@
 pub mod drag;
 pub mod elements;
 pub mod fixed_pow;
-mod forces;
+pub(crate) mod forces;
 pub mod solids_stress;
 
 pub use drag::DragModelName;
 pub use elements::DEFAULT_ELEMENTS;
-pub use forces::{GasAt, compute_forces, compute_forces_at};
+pub use forces::{ForceCtx, GasAt, compute_forces, compute_forces_at};
 
 /// Check that all per-particle arrays of `cloud` have the same length.
 pub fn check_cloud(cloud: &Cloud) -> Result<()> {

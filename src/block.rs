@@ -1,0 +1,264 @@
+//! A contiguous block of particles with their elements: disjoint mutable
+//! views of every per-particle and per-element array a particle stage
+//! touches, indexed locally (particle `k` of the block is particle
+//! `first + k` of the cloud, its elements start at
+//! `elem_start[k] - elem_first` of the element slices).
+//!
+//! The stages (locate, forces, integrate, walls) each work on one block;
+//! [`for_each`] splits the cloud into halves on the rayon pool down to a leaf
+//! size and runs a stage, or several stages in a row, on each leaf. Running
+//! all of them per leaf ([`crate::pipeline::Engine::step`] when no stage needs
+//! every particle at once) streams the particle arrays through the cache
+//! once per step instead of once per stage and pays one hand-off to the
+//! pool per step instead of one per stage: the hand-off to a sleeping
+//! worker cost 25-35 us on the 2-core test machine, more than a stage of
+//! 1e3 cylinders (step_best bench).
+
+use crate::error::{Error, Result};
+use crate::physics::{ElementBeta, Linearisation};
+use crate::state::{Cloud, ParticleClass, Quat, Vec3};
+
+/// Mutable views of particles `first..first + len()` and their elements.
+pub struct Block<'a> {
+    /// Cloud index of the block's first particle.
+    pub first: usize,
+    /// Cloud index of its first element.
+    pub elem_first: usize,
+    pub id: &'a [u64],
+    pub class: &'a [u32],
+    pub elem_start: &'a [u32],
+    pub pos: &'a mut [Vec3],
+    pub vel: &'a mut [Vec3],
+    pub q: &'a mut [Quat],
+    pub omega: &'a mut [Vec3],
+    pub cell: &'a mut [u32],
+    pub force: &'a mut [Vec3],
+    pub torque: &'a mut [Vec3],
+    pub lin: &'a mut [Linearisation],
+    pub elem_cell: &'a mut [u32],
+    pub elem_pos: &'a mut [Vec3],
+    pub elem_force: &'a mut [Vec3],
+    pub elem_beta: &'a mut [ElementBeta],
+}
+
+fn layout_error(i: usize) -> Error {
+    Error::Runtime(format!(
+        "particle step: elements of particle {i} are not contiguous in particle order"
+    ))
+}
+
+impl<'a> Block<'a> {
+    /// The whole cloud as one block, with the force workspace's per-particle
+    /// linearisation and per-element drag coefficients, and the cloud's
+    /// particle classes (read alongside). Errors when the arrays' lengths
+    /// disagree (the force stage sizes the workspace with
+    /// [`crate::physics::ForceWorkspace::prepare`]).
+    pub fn of(
+        cloud: &'a mut Cloud,
+        lin: &'a mut [Linearisation],
+        elem_beta: &'a mut [ElementBeta],
+    ) -> Result<(Self, &'a [ParticleClass])> {
+        let n = cloud.len();
+        let ne = cloud.n_elements_total();
+        let per_particle = [
+            cloud.id.len(),
+            cloud.class.len(),
+            cloud.elem_start.len(),
+            cloud.vel.len(),
+            cloud.q.len(),
+            cloud.omega.len(),
+            cloud.cell.len(),
+            cloud.force.len(),
+            cloud.torque.len(),
+            lin.len(),
+        ];
+        let per_element = [
+            cloud.elem_pos.len(),
+            cloud.elem_force.len(),
+            elem_beta.len(),
+        ];
+        if per_particle.iter().any(|&l| l != n) || per_element.iter().any(|&l| l != ne) {
+            return Err(Error::Runtime(format!(
+                "cloud arrays of inconsistent length: {n} positions, per-particle lengths \
+                 {per_particle:?}; {ne} element cells, per-element lengths {per_element:?} \
+                 (id, class, elem_start, vel, q, omega, cell, force, torque, linearisation; \
+                 elem_pos, elem_force, elem_beta)"
+            )));
+        }
+        let Cloud {
+            classes,
+            id,
+            class,
+            pos,
+            vel,
+            q,
+            omega,
+            cell,
+            elem_start,
+            elem_cell,
+            elem_pos,
+            elem_force,
+            force,
+            torque,
+        } = cloud;
+        let block = Block {
+            first: 0,
+            elem_first: 0,
+            id,
+            class,
+            elem_start,
+            pos,
+            vel,
+            q,
+            omega,
+            cell,
+            force,
+            torque,
+            lin,
+            elem_cell,
+            elem_pos,
+            elem_force,
+            elem_beta,
+        };
+        Ok((block, classes))
+    }
+
+    /// The same views, borrowed for one stage of a leaf that runs several.
+    pub fn reborrow(&mut self) -> Block<'_> {
+        Block {
+            first: self.first,
+            elem_first: self.elem_first,
+            id: self.id,
+            class: self.class,
+            elem_start: self.elem_start,
+            pos: self.pos,
+            vel: self.vel,
+            q: self.q,
+            omega: self.omega,
+            cell: self.cell,
+            force: self.force,
+            torque: self.torque,
+            lin: self.lin,
+            elem_cell: self.elem_cell,
+            elem_pos: self.elem_pos,
+            elem_force: self.elem_force,
+            elem_beta: self.elem_beta,
+        }
+    }
+
+    /// Particles in the block.
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+
+    /// The local element range of particle `k` (of `n` elements), checked
+    /// against the block's element slices.
+    #[inline(always)]
+    pub fn elements(&self, k: usize, n: usize) -> Result<std::ops::Range<usize>> {
+        let e0 = (self.elem_start[k] as usize)
+            .checked_sub(self.elem_first)
+            .filter(|&e| e + n <= self.elem_cell.len())
+            .ok_or_else(|| layout_error(self.first + k))?;
+        Ok(e0..e0 + n)
+    }
+
+    /// Particles `0..mid` and `mid..` as two blocks.
+    pub fn split_at(self, mid: usize) -> Result<(Block<'a>, Block<'a>)> {
+        let e_mid = if mid == self.len() {
+            self.elem_cell.len()
+        } else {
+            (self.elem_start[mid] as usize)
+                .checked_sub(self.elem_first)
+                .filter(|&e| e <= self.elem_cell.len())
+                .ok_or_else(|| layout_error(self.first + mid))?
+        };
+        let (id0, id1) = self.id.split_at(mid);
+        let (cl0, cl1) = self.class.split_at(mid);
+        let (es0, es1) = self.elem_start.split_at(mid);
+        let (x0, x1) = self.pos.split_at_mut(mid);
+        let (v0, v1) = self.vel.split_at_mut(mid);
+        let (q0, q1) = self.q.split_at_mut(mid);
+        let (w0, w1) = self.omega.split_at_mut(mid);
+        let (c0, c1) = self.cell.split_at_mut(mid);
+        let (f0, f1) = self.force.split_at_mut(mid);
+        let (t0, t1) = self.torque.split_at_mut(mid);
+        let (l0, l1) = self.lin.split_at_mut(mid);
+        let (ec0, ec1) = self.elem_cell.split_at_mut(e_mid);
+        let (ep0, ep1) = self.elem_pos.split_at_mut(e_mid);
+        let (ef0, ef1) = self.elem_force.split_at_mut(e_mid);
+        let (eb0, eb1) = self.elem_beta.split_at_mut(e_mid);
+        Ok((
+            Block {
+                first: self.first,
+                elem_first: self.elem_first,
+                id: id0,
+                class: cl0,
+                elem_start: es0,
+                pos: x0,
+                vel: v0,
+                q: q0,
+                omega: w0,
+                cell: c0,
+                force: f0,
+                torque: t0,
+                lin: l0,
+                elem_cell: ec0,
+                elem_pos: ep0,
+                elem_force: ef0,
+                elem_beta: eb0,
+            },
+            Block {
+                first: self.first + mid,
+                elem_first: self.elem_first + e_mid,
+                id: id1,
+                class: cl1,
+                elem_start: es1,
+                pos: x1,
+                vel: v1,
+                q: q1,
+                omega: w1,
+                cell: c1,
+                force: f1,
+                torque: t1,
+                lin: l1,
+                elem_cell: ec1,
+                elem_pos: ep1,
+                elem_force: ef1,
+                elem_beta: eb1,
+            },
+        ))
+    }
+
+    /// Particles `range` of this block (local indices) as a block.
+    pub fn range(self, range: std::ops::Range<usize>) -> Result<Block<'a>> {
+        let (_, rest) = self.split_at(range.start)?;
+        let (mid, _) = rest.split_at(range.end - range.start)?;
+        Ok(mid)
+    }
+}
+
+/// Runs `leaf` on blocks of at most `leaf_size` particles, splitting `block`
+/// in halves with `rayon::join` (safe disjoint slices, no allocation), and
+/// combines the leaves' results with `combine` (in particle order, so that a
+/// sum is the same on any number of threads).
+pub fn for_each<R, L, C>(block: Block, leaf_size: usize, leaf: &L, combine: &C) -> Result<R>
+where
+    R: Send,
+    L: Fn(Block) -> Result<R> + Sync,
+    C: Fn(R, R) -> R + Sync,
+{
+    let n = block.len();
+    if n <= leaf_size.max(1) {
+        return leaf(block);
+    }
+    let (a, b) = block.split_at(n / 2)?;
+    let (ra, rb) = rayon::join(
+        || for_each(a, leaf_size, leaf, combine),
+        || for_each(b, leaf_size, leaf, combine),
+    );
+    Ok(combine(ra?, rb?))
+}

@@ -1,0 +1,49 @@
+//! Stage 1 of the particle step: every particle's element positions from
+//! its rigid-body state, then the cells of its centroid and elements.
+//!
+//! Per particle the axis is computed once and each element is located from
+//! its own previous cell (the centroid's when it has none), falling back to
+//! the centroid's cell when the element is outside the mesh: the same
+//! answers as locating every element on its own, without a search for the
+//! element's particle. Elements move less than a cell per step and most
+//! stay in theirs, which [`Mesh::locate`] answers with its inner-box test.
+
+use super::Mesh;
+use crate::block::Block;
+use crate::error::{Error, Result};
+use crate::state::ParticleClass;
+
+/// Locates the particles of block `b` (their centroid cells in `b.cell`,
+/// `u32::MAX` for a centroid outside the mesh) and their elements
+/// (`b.elem_cell`, `b.elem_pos`). Returns the number of particles whose
+/// centroid left the mesh.
+pub fn locate_block(mesh: &Mesh, classes: &[ParticleClass], b: Block) -> Result<usize> {
+    let mut lost = 0;
+    for k in 0..b.len() {
+        let hint = (b.cell[k] != u32::MAX).then_some(b.cell[k]);
+        let centroid_cell = mesh.locate(&b.pos[k], hint).unwrap_or(u32::MAX);
+        b.cell[k] = centroid_cell;
+        lost += usize::from(centroid_cell == u32::MAX);
+        let cl = classes.get(b.class[k] as usize).ok_or_else(|| {
+            Error::Runtime(format!("locate: particle {} of unknown class", b.id[k]))
+        })?;
+        let range = b.elements(k, cl.n_elements)?;
+        let a = crate::dynamics::rotation::axis(&b.q[k]);
+        let (s0, ds) =
+            crate::physics::elements::offset_steps(cl.length, 1.0 / cl.n_elements.max(1) as f64);
+        let x = b.pos[k];
+        let ecs = &mut b.elem_cell[range.clone()];
+        let eps = &mut b.elem_pos[range];
+        for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
+            // Through u32: one instruction to f64 (usize needs a dozen).
+            *ep = x + (s0 + f64::from(j as u32) * ds) * a;
+            let hint = if *ec != u32::MAX {
+                Some(*ec)
+            } else {
+                (centroid_cell != u32::MAX).then_some(centroid_cell)
+            };
+            *ec = mesh.locate(ep, hint).unwrap_or(centroid_cell);
+        }
+    }
+    Ok(lost)
+}
