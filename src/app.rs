@@ -76,14 +76,19 @@ pub fn time_name(t: f64, precision: usize) -> String {
     }
 }
 
-fn setup_threads(threads: Option<usize>) -> Result<()> {
+/// The run's thread pool: `threads` workers (`--threads`), else rayon's
+/// default (`RAYON_NUM_THREADS`, else one per CPU).
+fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-            .map_err(|e| Error::Runtime(format!("cannot start {n} threads: {e}")))?;
+        b = b.num_threads(n);
     }
-    Ok(())
+    b.build().map_err(|e| {
+        Error::Runtime(format!(
+            "cannot start {} threads: {e}",
+            threads.map_or("the default number of".to_string(), |n| n.to_string())
+        ))
+    })
 }
 
 fn read_mesh(case: &Path) -> Result<Option<Mesh>> {
@@ -447,13 +452,19 @@ impl Progress {
 
 /// `cylflow run CASE`.
 pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
-    setup_threads(opts.threads)?;
+    let pool = thread_pool(opts.threads)?;
     let coupled = !opts.frozen && crate::coupled::transport_of(case)? != "none";
-    if coupled {
-        crate::coupled::run(case, opts)
-    } else {
-        run_frozen(case, opts)
-    }
+    // The whole run on a worker of the pool, so that the stages' parallel
+    // loops start from inside it: called from outside, each of them handed
+    // its work over to the pool and waited for it to finish, tens of
+    // microseconds each on the 2-core test machine, several per step.
+    pool.install(|| {
+        if coupled {
+            crate::coupled::run(case, opts)
+        } else {
+            run_frozen(case, opts)
+        }
+    })
 }
 
 fn run_frozen(case: &Path, opts: &RunOptions) -> Result<()> {
