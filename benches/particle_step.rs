@@ -14,10 +14,11 @@
 //! In its uniform gas a straight cylinder feels no torque, so the cylinders
 //! do not turn (their rotation angles are zero; the step costs the same,
 //! its series have no shortcut); `CYLFLOW_BENCH_SPIN=1` starts them
-//! tumbling. Each iteration is one step inside `pool.install`, whose hand-off
-//! to the pool costs tens of microseconds on this machine: at 1e3 cylinders
-//! (a 0.2 ms step) `step_best`, which installs once per 10 steps, is the
-//! better figure.
+//! tumbling. Each iteration is one step; the steps of a sample run on a
+//! worker of the pool (one `pool.install` per sample), as `cylflow run`
+//! runs its whole time loop: a hand-off into the pool per step cost tens of
+//! microseconds on the 2-core test machine, 15 % of a step of 1e3
+//! cylinders.
 //!
 //! `cargo bench --bench particle_step`; `CYLFLOW_BENCH_MAX=100000` limits the sizes.
 
@@ -46,22 +47,26 @@ fn bench(c: &mut Criterion) {
             let mut since_reset = 0;
             group.throughput(Throughput::Elements((step_scene::ELEMENTS * n) as u64));
             group.bench_with_input(BenchmarkId::new(format!("{threads}thr"), n), &n, |b, _| {
+                // All steps of a sample on a worker of the pool, as
+                // `cylflow run` runs (see the module docs).
                 b.iter_custom(|iters| {
-                    let mut total = Duration::ZERO;
-                    for _ in 0..iters {
-                        // Back to the lattice every RESET_STEPS steps
-                        // (untimed), so that every size measures the same
-                        // scene (see the module docs).
-                        if since_reset == RESET_STEPS {
-                            e.cloud.clone_from(&initial);
-                            since_reset = 0;
+                    pool.install(|| {
+                        let mut total = Duration::ZERO;
+                        for _ in 0..iters {
+                            // Back to the lattice every RESET_STEPS steps
+                            // (untimed), so that every size measures the
+                            // same scene (see the module docs).
+                            if since_reset == RESET_STEPS {
+                                e.cloud.clone_from(&initial);
+                                since_reset = 0;
+                            }
+                            since_reset += 1;
+                            let t0 = Instant::now();
+                            e.step(1e-4).expect("step");
+                            total += t0.elapsed();
                         }
-                        since_reset += 1;
-                        let t0 = Instant::now();
-                        pool.install(|| e.step(1e-4).expect("step"));
-                        total += t0.elapsed();
-                    }
-                    total
+                        total
+                    })
                 })
             });
             // The engine's own stage timers over all steps of this size

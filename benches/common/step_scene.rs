@@ -112,6 +112,7 @@ pub fn engine(n: usize, spin: bool) -> Engine {
     )
     .expect("engine");
     e.keep_element_forces = keep_element_forces();
+    e.fuse_stages = !std::env::var("CYLFLOW_BENCH_STAGED").is_ok_and(|v| v == "1");
     e
 }
 
