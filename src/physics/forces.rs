@@ -4,11 +4,12 @@
 //! recursive splitting of the particle and element arrays (safe disjoint
 //! slices, no allocation).
 
-use super::drag::{self, ClassConstants, GasLanes, GasState, LANES};
+use super::drag::{self, ClassConstants, GasLanes, LANES};
 use super::{ElementBeta, ElementDrag, ForceSettings, ForceWorkspace, GasSample, Linearisation};
 use crate::block::{self, Block};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
+use wide::f64x2;
 
 const THIRD: f64 = 1.0 / 3.0;
 
@@ -282,17 +283,47 @@ fn particle<G: GasAt>(
         let mut u = [Vec3::zeros(); LANES];
         let mut gp = [Vec3::zeros(); LANES];
         let mut sj = [0.0; LANES];
+        let (mut wx, mut wy, mut wz, mut wn) =
+            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
         let mut bad = false;
-        for k in 0..LANES {
-            let j = base + k.min(m - 1);
-            let g = ctx.gas.at(g0 + j, p.elem_cell[e0 + j], &p.elem_pos[e0 + j]);
-            bad |= !(g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0);
-            gas.set(k, GasState::new(g.alpha, g.rho, g.mu));
-            u[k] = g.u;
-            gp[k] = g.grad_p;
+        // Two lanes at a time, combined in registers (`wide::f64x2`) before
+        // they are stored: the passes below read the lanes in pairs, and a
+        // pair read from two separate 8-byte stores cannot be forwarded from
+        // the store buffer (perf annotate: the relative velocity's loads
+        // were the stage's hottest instructions).
+        const {
+            assert!(
+                LANES.is_multiple_of(2),
+                "the gas is gathered in pairs of lanes"
+            )
+        };
+        for k in (0..LANES).step_by(2) {
+            let (ja, jb) = (base + k.min(m - 1), base + (k + 1).min(m - 1));
+            let ga = ctx
+                .gas
+                .at(g0 + ja, p.elem_cell[e0 + ja], &p.elem_pos[e0 + ja]);
+            let gb = ctx
+                .gas
+                .at(g0 + jb, p.elem_cell[e0 + jb], &p.elem_pos[e0 + jb]);
+            let ok = |g: &GasSample| g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0;
+            bad |= !(ok(&ga) & ok(&gb));
+            gas.set_pair(k, &ga, &gb);
+            (u[k], u[k + 1]) = (ga.u, gb.u);
+            (gp[k], gp[k + 1]) = (ga.grad_p, gb.grad_p);
             // Through u32: usize -> f64 is a dozen instructions on x86-64
             // (no unsigned conversion), u32 -> f64 one; same value.
-            sj[k] = s0 + f64::from(j as u32) * ds;
+            let s2 =
+                f64x2::splat(s0) + f64x2::new([f64::from(ja as u32), f64::from(jb as u32)]) * ds;
+            // Relative velocity w = u - (v + omega x (s a)) and its norm.
+            let x = f64x2::new([ga.u.x, gb.u.x]) - (f64x2::splat(v.x) + s2 * oa.x);
+            let y = f64x2::new([ga.u.y, gb.u.y]) - (f64x2::splat(v.y) + s2 * oa.y);
+            let z = f64x2::new([ga.u.z, gb.u.z]) - (f64x2::splat(v.z) + s2 * oa.z);
+            let n = (x * x + y * y + z * z).sqrt();
+            sj[k..k + 2].copy_from_slice(&s2.to_array());
+            wx[k..k + 2].copy_from_slice(&x.to_array());
+            wy[k..k + 2].copy_from_slice(&y.to_array());
+            wz[k..k + 2].copy_from_slice(&z.to_array());
+            wn[k..k + 2].copy_from_slice(&n.to_array());
         }
         if bad {
             let k = (0..m)
@@ -310,15 +341,6 @@ fn particle<G: GasAt>(
                 gas.rho[k],
                 gas.mu[k]
             )));
-        }
-        // Relative velocity w = u - (v + omega x (s a)) and its norm.
-        let (mut wx, mut wy, mut wz, mut wn) =
-            ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
-        for k in 0..LANES {
-            wx[k] = u[k].x - (v.x + sj[k] * oa.x);
-            wy[k] = u[k].y - (v.y + sj[k] * oa.y);
-            wz[k] = u[k].z - (v.z + sj[k] * oa.z);
-            wn[k] = (wx[k] * wx[k] + wy[k] * wy[k] + wz[k] * wz[k]).sqrt();
         }
         let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
         // Element drag kt w + (kp - kt)(w . a) a, the pressure part, and the

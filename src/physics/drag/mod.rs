@@ -206,6 +206,19 @@ pub struct GasLanes {
 }
 
 impl GasLanes {
+    /// Lanes `k` and `k + 1` from two samples, each quantity stored as one
+    /// pair (see the force stage: pairs read from single stores forward).
+    #[inline(always)]
+    pub fn set_pair(&mut self, k: usize, a: &super::GasSample, b: &super::GasSample) {
+        use wide::f64x2;
+        let rho = f64x2::new([a.rho, b.rho]);
+        let mu = f64x2::new([a.mu, b.mu]);
+        self.alpha[k..k + 2].copy_from_slice(&[a.alpha, b.alpha]);
+        self.rho[k..k + 2].copy_from_slice(&rho.to_array());
+        self.mu[k..k + 2].copy_from_slice(&mu.to_array());
+        // rho / mu as in GasState::new (IEEE division, lane by lane).
+        self.inv_nu[k..k + 2].copy_from_slice(&(rho / mu).to_array());
+    }
     #[inline(always)]
     pub fn set(&mut self, k: usize, g: GasState) {
         (self.alpha[k], self.rho[k], self.mu[k], self.inv_nu[k]) = (g.alpha, g.rho, g.mu, g.inv_nu);
