@@ -531,7 +531,7 @@ impl Engine {
             self.cloud.n_elements_total(),
         )?;
         let walls = with_walls.then_some((&self.walls, &self.wall_settings));
-        let (all, classes) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
+        let (all, _) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
         // Stages 3, 4 and 6 of one block (also the rest of a block that
         // stopped at a particle outside the mesh).
         let advance = |mut b: Block, out: &mut FusedOut| -> Result<()> {
@@ -558,7 +558,7 @@ impl Engine {
         let leaf = |mut b: Block| -> Result<FusedOut> {
             let mut out = FusedOut::default();
             let t0 = Instant::now();
-            let lost = crate::mesh::locate_block(mesh, classes, b.reborrow())?;
+            let lost = crate::mesh::locate_block(mesh, class_constants, b.reborrow())?;
             out.thread_time[0] = t0.elapsed();
             if lost > 0 {
                 out.stopped.push(b.first..b.first + b.len());
@@ -627,15 +627,17 @@ impl Engine {
             )));
         }
         self.forces.prepare(&self.cloud);
-        let (all, classes) = Block::of(
-            &mut self.cloud,
-            &mut self.forces.lin,
-            &mut self.forces.elem_beta,
-        )?;
+        let crate::physics::ForceWorkspace {
+            elem_beta,
+            lin,
+            class_constants,
+            ..
+        } = &mut self.forces;
+        let (all, _) = Block::of(&mut self.cloud, lin, elem_beta)?;
         let lost = block::for_each(
             all,
             LOCATE_LEAF,
-            &|b| crate::mesh::locate_block(mesh, classes, b),
+            &|b| crate::mesh::locate_block(mesh, class_constants, b),
             &|a, b| a + b,
         )?;
         if lost > 0 {

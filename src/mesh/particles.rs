@@ -11,13 +11,15 @@
 use super::Mesh;
 use crate::block::Block;
 use crate::error::{Error, Result};
-use crate::state::ParticleClass;
+use crate::physics::drag::ClassConstants;
 
 /// Locates the particles of block `b` (their centroid cells in `b.cell`,
 /// `u32::MAX` for a centroid outside the mesh) and their elements
 /// (`b.elem_cell`, `b.elem_pos`). Returns the number of particles whose
 /// centroid left the mesh.
-pub fn locate_block(mesh: &Mesh, classes: &[ParticleClass], b: Block) -> Result<usize> {
+/// `classes` are the class constants of the force stage
+/// ([`crate::physics::ForceWorkspace::prepare`]).
+pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result<usize> {
     let mut lost = 0;
     for k in 0..b.len() {
         let hint = (b.cell[k] != u32::MAX).then_some(b.cell[k]);
@@ -29,8 +31,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ParticleClass], b: Block) -> Result<
         })?;
         let range = b.elements(k, cl.n_elements)?;
         let a = crate::dynamics::rotation::axis(&b.q[k]);
-        let (s0, ds) =
-            crate::physics::elements::offset_steps(cl.length, 1.0 / cl.n_elements.max(1) as f64);
+        let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
         let ecs = &mut b.elem_cell[range.clone()];
         let eps = &mut b.elem_pos[range];

@@ -111,6 +111,10 @@ pub struct ClassConstants {
     pub inv_n: f64,
     /// 1 / (Stokes K_perp / mu).
     pub inv_stokes_perp: f64,
+    /// The element centres' offsets along the axis, `s0 + j ds`, from the
+    /// class's own length ([`crate::physics::elements::offset_steps`]): the
+    /// locate stage's per-particle division, done once per class.
+    pub element_steps: (f64, f64),
 }
 
 impl ClassConstants {
@@ -142,6 +146,10 @@ impl ClassConstants {
             chain_second_moment: shape.chain_second_moment,
             inv_n: 1.0 / n_f,
             inv_stokes_perp: 1.0 / shape.stokes.perp,
+            element_steps: crate::physics::elements::offset_steps(
+                c.length,
+                1.0 / c.n_elements.max(1) as f64,
+            ),
         }
     }
 }
