@@ -133,6 +133,19 @@ pub fn split(c: &Coefficients, re: f64) -> (f64, f64) {
     (r_par * norm, r_perp * norm)
 }
 
+/// [`split`] of two elements side by side (SSE2 pairs: the same IEEE
+/// operations in the same order, so the same bits), at `re`.
+#[inline(always)]
+pub fn split_pair(c: &Coefficients, re: wide::f64x2) -> (wide::f64x2, wide::f64x2) {
+    use wide::f64x2;
+    let sr = re.sqrt();
+    let b_sr = f64x2::splat(c.b) * sr;
+    let r_par = f64x2::splat(c.a_par) + b_sr + f64x2::splat(c.c_par) * re;
+    let r_perp = f64x2::splat(c.a_perp) + b_sr + f64x2::splat(c.c_perp) * re;
+    let norm = f64x2::splat(3.0) / (r_par + f64x2::splat(2.0) * r_perp);
+    (r_par * norm, r_perp * norm)
+}
+
 /// [`resistance`] of `LANES` elements side by side, bit for bit.
 // Lane loops index several arrays side by side.
 #[allow(clippy::needless_range_loop)]

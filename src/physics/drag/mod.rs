@@ -266,10 +266,19 @@ pub fn resistance_lanes(
     match model {
         DragModelName::Gidaspow => {
             if let Some((beta, dlog)) = gidaspow::beta_lanes(&cc.gidaspow, gas, w) {
-                let mut r = ResistanceLanes::default();
-                for k in 0..LANES {
-                    let one = split_isotropic(cc, &gas.lane(k), w[k], beta[k], dlog[k]);
-                    (r.par[k], r.perp[k], r.dlog[k]) = (one.par, one.perp, one.dlog);
+                // split_isotropic in pairs of lanes (same bits).
+                use wide::f64x2;
+                let pair = |a: &[f64; LANES], k: usize| f64x2::new([a[k], a[k + 1]]);
+                let mut r = ResistanceLanes {
+                    dlog,
+                    ..Default::default()
+                };
+                for k in (0..LANES).step_by(2) {
+                    let re = f64x2::splat(cc.d_v) * pair(&w, k) * pair(&gas.inv_nu, k);
+                    let (s_par, s_perp) = hoelzer_sommerfeld::split_pair(&cc.hs, re);
+                    let b = pair(&beta, k);
+                    r.par[k..k + 2].copy_from_slice(&(b * s_par).to_array());
+                    r.perp[k..k + 2].copy_from_slice(&(b * s_perp).to_array());
                 }
                 return r;
             }
@@ -369,6 +378,58 @@ mod tests {
         ] {
             let r = resistance(model, &cc, &gas, 0.8);
             assert!((r.par / r.perp - 1.0).abs() < 1e-14, "{model:?}: {r:?}");
+        }
+    }
+
+    /// The lane version of every model gives each lane the bits of the
+    /// scalar one (the force stage uses the lanes, the tests and the
+    /// settling iterations the scalar): dense and dilute gas, low and high
+    /// Reynolds numbers (both branches of Gidaspow), a sphere and rods.
+    #[test]
+    fn lanes_match_the_scalar_models_bit_for_bit() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (l, d) in [(0.0, 1e-3), (6e-3, 2e-3), (30e-3, 3e-3)] {
+            let cc = ClassConstants::new(&class(l, d));
+            for model in [
+                DragModelName::Gidaspow,
+                DragModelName::DiFelice,
+                DragModelName::HoelzerSommerfeld,
+                DragModelName::Stokes,
+            ] {
+                for _ in 0..500 {
+                    let mut gas = GasLanes::default();
+                    let mut states = [GasState::new(1.0, 1.2, 1.8e-5); LANES];
+                    let mut w = [0.0; LANES];
+                    for k in 0..LANES {
+                        // alpha in 0.4..1 (a quarter exactly 1), w up to 50 m/s.
+                        let alpha = if uniform() < 0.25 {
+                            1.0
+                        } else {
+                            0.4 + 0.6 * uniform()
+                        };
+                        states[k] = GasState::new(alpha, 1.2, 1.8e-5 * (0.5 + uniform()));
+                        gas.set(k, states[k]);
+                        w[k] = 50.0 * uniform() * uniform();
+                    }
+                    let lanes = resistance_lanes(model, &cc, &gas, w);
+                    for k in 0..LANES {
+                        let one = resistance(model, &cc, &states[k], w[k]);
+                        let bits = |r: [f64; 3]| r.map(f64::to_bits);
+                        assert_eq!(
+                            bits([lanes.par[k], lanes.perp[k], lanes.dlog[k]]),
+                            bits([one.par, one.perp, one.dlog]),
+                            "{model:?}, L = {l}, lane {k}: {:?} vs {one:?}",
+                            (lanes.par[k], lanes.perp[k], lanes.dlog[k])
+                        );
+                    }
+                }
+            }
         }
     }
 
