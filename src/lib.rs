@@ -12,6 +12,8 @@
 //! - [`mesh`]: cell geometry as OpenFOAM computes it, point location, wall faces.
 //! - [`config`]: the case settings under `constant/`.
 //! - [`state`]: the particle state, structure of arrays.
+//! - [`block`]: a contiguous range of particles as disjoint views of the
+//!   state, the unit each stage works on and the parallel split.
 //! - [`gas`]: the gas fields the particles see (frozen or from the exchange).
 //! - [`physics`]: element placement, drag models, per-element forces, torques.
 //! - [`dynamics`]: translation and rotation integrators (quaternions), Euler angles.

@@ -16,6 +16,12 @@
 //!    volume fraction, Ksl, Us and k-epsilon sources for the gas.
 //!
 //! The exchange with the gas solver (stage 8) is driven by [`crate::app`].
+//!
+//! Each of stages 1, 3, 4 and 6 works on a [`Block`] of particles. When no
+//! stage of the step needs all particles at once (no collisions, turbulent
+//! dispersion or solids stress, cell gas fields on a mesh) [`Engine::step`]
+//! runs them block by block ([`Engine::fuse_stages`]), with the same numbers as
+//! running each over all particles before the next.
 
 use crate::block::{self, Block};
 use crate::collide::{CollisionStage, CollisionStats};
@@ -161,9 +167,13 @@ pub struct Engine {
     pub keep_element_forces: bool,
     /// Whether the last step kept them (checked by the deposit).
     elements_kept: bool,
-    /// Run the particle stages block by block of particles where the scene
-    /// allows it ([`Engine::fused`]; true by default). The numbers are the
-    /// same either way; false runs them stage by stage (tests and
+    /// Run locate, forces, integrate and walls block by block of particles
+    /// (one pass over the particle arrays and one hand-off to the thread
+    /// pool per step, see [`crate::block`]) when no stage of the step needs
+    /// all particles at once: no collisions (else the walls run after
+    /// them), turbulent dispersion or solids stress, cell gas fields on a
+    /// mesh. True by default. The numbers are the same either way; false
+    /// runs each stage over all particles before the next (tests and
     /// benchmarks compare the two).
     pub fuse_stages: bool,
     // Reusable per-step buffers (sized once: no allocation inside a step).

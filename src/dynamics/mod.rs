@@ -67,7 +67,7 @@ const TASK: usize = 2048;
 
 /// One block's particles, sequentially: in groups of LANES side by side
 /// (crate::lanes: the rotation step is one long dependency chain per
-/// particle), the rest one by one. Both are [`advance_group`], so a particle
+/// particle), the rest one by one. Both are `advance_group`, so a particle
 /// gets the same bits either way.
 pub fn advance_block(consts: &[ClassConstants], mut b: Block, dt: f64) -> Result<()> {
     let n = b.len();

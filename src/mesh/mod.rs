@@ -1,6 +1,6 @@
 //! The gas mesh: OpenFOAM's `constant/polyMesh` read in ascii or binary
 //! (plain or gzipped), the cell centres and volumes computed as OpenFOAM
-//! computes them ([`geometry`]), point location ([`Mesh::locate`]), the
+//! computes them (`geometry`), point location ([`Mesh::locate`]), the
 //! boundary patches and the wall faces the wall-collision code uses.
 //!
 //! Conventions: cells, faces and points are `u32` indices; face `f` has area

@@ -1,5 +1,5 @@
 //! Gidaspow drag (D. Gidaspow, *Multiphase Flow and Fluidization*, Academic
-//! Press 1994, ch. 5; the K_sg of the paper's Eq. 2, its ref. [17]):
+//! Press 1994, ch. 5; the K_sg of the paper's Eq. 2, its ref. \[17\]):
 //!
 //! - gas fraction `alpha_g < 0.8`, Ergun (1952):
 //!   `K = 150 alpha_s^2 mu / (alpha_g (Phi d)^2) + 1.75 alpha_s rho |u_r| / (Phi d)`;
