@@ -16,7 +16,7 @@
 
 use crate::error::{Error, Result};
 use crate::physics::{ElementBeta, Linearisation};
-use crate::state::{Cloud, ParticleClass, Quat, Vec3};
+use crate::state::{Cloud, Quat, Vec3};
 
 /// Mutable views of particles `first..first + len()` and their elements.
 pub struct Block<'a> {
@@ -49,15 +49,14 @@ fn layout_error(i: usize) -> Error {
 
 impl<'a> Block<'a> {
     /// The whole cloud as one block, with the force workspace's per-particle
-    /// linearisation and per-element drag coefficients, and the cloud's
-    /// particle classes (read alongside). Errors when the arrays' lengths
-    /// disagree (the force stage sizes the workspace with
+    /// linearisation and per-element drag coefficients. Errors when the
+    /// arrays' lengths disagree (the force stage sizes the workspace with
     /// [`crate::physics::ForceWorkspace::prepare`]).
     pub fn of(
         cloud: &'a mut Cloud,
         lin: &'a mut [Linearisation],
         elem_beta: &'a mut [ElementBeta],
-    ) -> Result<(Self, &'a [ParticleClass])> {
+    ) -> Result<Self> {
         let n = cloud.len();
         let ne = cloud.n_elements_total();
         let per_particle = [
@@ -86,7 +85,7 @@ impl<'a> Block<'a> {
             )));
         }
         let Cloud {
-            classes,
+            classes: _,
             id,
             class,
             pos,
@@ -101,7 +100,7 @@ impl<'a> Block<'a> {
             force,
             torque,
         } = cloud;
-        let block = Block {
+        Ok(Block {
             first: 0,
             elem_first: 0,
             id,
@@ -119,8 +118,7 @@ impl<'a> Block<'a> {
             elem_pos,
             elem_force,
             elem_beta,
-        };
-        Ok((block, classes))
+        })
     }
 
     /// The same views, borrowed for one stage of a leaf that runs several.

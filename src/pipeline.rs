@@ -541,7 +541,7 @@ impl Engine {
             self.cloud.n_elements_total(),
         )?;
         let walls = with_walls.then_some((&self.walls, &self.wall_settings));
-        let (all, _) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
+        let all = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
         // Stages 3, 4 and 6 of one block (also the rest of a block that
         // stopped at a particle outside the mesh).
         let advance = |mut b: Block, out: &mut FusedOut| -> Result<()> {
@@ -587,7 +587,7 @@ impl Engine {
             };
             handle_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)?;
             for r in std::mem::take(&mut out.stopped) {
-                let (all, _) = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
+                let all = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
                 advance(all.range(r)?, &mut out)?;
             }
         }
@@ -643,7 +643,7 @@ impl Engine {
             class_constants,
             ..
         } = &mut self.forces;
-        let (all, _) = Block::of(&mut self.cloud, lin, elem_beta)?;
+        let all = Block::of(&mut self.cloud, lin, elem_beta)?;
         let lost = block::for_each(
             all,
             LOCATE_LEAF,

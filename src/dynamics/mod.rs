@@ -27,7 +27,7 @@ pub fn advance(cloud: &mut Cloud, ws: &mut ForceWorkspace, dt: f64) -> Result<()
         class_constants,
         ..
     } = ws;
-    let (all, _) = Block::of(cloud, lin, elem_beta)?;
+    let all = Block::of(cloud, lin, elem_beta)?;
     block::for_each(
         all,
         TASK,

@@ -63,7 +63,7 @@ pub fn compute_forces_at<G: GasAt>(
         !*skip_elements,
         cloud.n_elements_total(),
     )?;
-    let (all, _) = Block::of(cloud, lin, elem_beta)?;
+    let all = Block::of(cloud, lin, elem_beta)?;
     block::for_each(all, LEAF, &|b| ctx.block(b), &|(), ()| ())
 }
 
