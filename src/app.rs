@@ -332,6 +332,7 @@ pub fn build_engine(
             collisions: s.collisions,
             wall_hits: s.wall_hits,
             recycled: s.recycled,
+            fused_steps: 0,
         };
     }
     Ok((engine, props))
@@ -511,8 +512,9 @@ fn run_frozen(case: &Path, opts: &RunOptions) -> Result<()> {
     }
     progress.finish();
     eprintln!(
-        "cylflow: done at t = {} s; stage times:\n{}",
+        "cylflow: done at t = {} s; {}; stage times:\n{}",
         engine.time,
+        engine.schedule_report(),
         engine.times.report()
     );
     eprintln!(

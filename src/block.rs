@@ -41,7 +41,25 @@ pub struct Block<'a> {
     pub elem_beta: &'a mut [ElementBeta],
 }
 
-fn layout_error(i: usize) -> Error {
+/// The local element range `e0..e0 + n` of a particle whose first element
+/// is `elem_start` in a block whose first is `elem_first` and which has
+/// `len` elements; None when it is not inside the block.
+#[inline(always)]
+pub fn element_range(
+    elem_start: u32,
+    elem_first: usize,
+    n: usize,
+    len: usize,
+) -> Option<std::ops::Range<usize>> {
+    let e0 = (elem_start as usize)
+        .checked_sub(elem_first)
+        .filter(|&e| e + n <= len)?;
+    Some(e0..e0 + n)
+}
+
+/// The error of a particle (cloud index `i`) whose elements are not where
+/// the particle order puts them.
+pub fn layout_error(i: usize) -> Error {
     Error::Runtime(format!(
         "particle step: elements of particle {i} are not contiguous in particle order"
     ))
@@ -157,11 +175,8 @@ impl<'a> Block<'a> {
     /// against the block's element slices.
     #[inline(always)]
     pub fn elements(&self, k: usize, n: usize) -> Result<std::ops::Range<usize>> {
-        let e0 = (self.elem_start[k] as usize)
-            .checked_sub(self.elem_first)
-            .filter(|&e| e + n <= self.elem_cell.len())
-            .ok_or_else(|| layout_error(self.first + k))?;
-        Ok(e0..e0 + n)
+        element_range(self.elem_start[k], self.elem_first, n, self.elem_cell.len())
+            .ok_or_else(|| layout_error(self.first + k))
     }
 
     /// Particles `0..mid` and `mid..` as two blocks.
@@ -241,8 +256,10 @@ impl<'a> Block<'a> {
 
 /// Runs `leaf` on blocks of at most `leaf_size` particles, splitting `block`
 /// in halves with `rayon::join` (safe disjoint slices, no allocation), and
-/// combines the leaves' results with `combine` (in particle order, so that a
-/// sum is the same on any number of threads).
+/// combines the leaves' results with `combine`, in particle order. The
+/// split depends only on the block and `leaf_size`, so a floating-point
+/// reduction is the same on any number of threads for a fixed leaf size
+/// (the stages reduce only counts).
 pub fn for_each<R, L, C>(block: Block, leaf_size: usize, leaf: &L, combine: &C) -> Result<R>
 where
     R: Send,

@@ -17,11 +17,13 @@
 //!
 //! The exchange with the gas solver (stage 8) is driven by [`crate::app`].
 //!
-//! Each of stages 1, 3, 4 and 6 works on a [`Block`] of particles. When no
-//! stage of the step needs all particles at once (no collisions, turbulent
+//! Stages 1, 3 and 4 work on a [`Block`] of particles, stage 6 on a chunk
+//! of one. When none of them needs all particles at once (no turbulent
 //! dispersion or solids stress, cell gas fields on a mesh) [`Engine::step`]
-//! runs them block by block ([`Engine::fuse_stages`]), with the same numbers as
-//! running each over all particles before the next.
+//! runs them block by block ([`Engine::fuse_stages`]), stage 6 with them
+//! when there are no collisions (else after the collisions, over all
+//! particles), with the same numbers as running each stage over all
+//! particles before the next.
 
 use crate::block::{self, Block};
 use crate::collide::{CollisionStage, CollisionStats};
@@ -120,6 +122,9 @@ pub struct RunCounters {
     /// Particles that left the domain through an open boundary and were put
     /// back into the injection region (a riser's return leg).
     pub recycled: u64,
+    /// Steps that ran locate, forces and integrate block by block
+    /// ([`Engine::fuse_stages`]).
+    pub fused_steps: u64,
 }
 
 /// Where particles that leave through an open boundary go.
@@ -416,9 +421,15 @@ impl Engine {
     }
 
     /// One particle step of length `dt`: the algorithm of section 2.
+    ///
+    /// On an error the particle state is partly advanced (some particles
+    /// or blocks of particles may have moved, others not), so a run stops
+    /// there; it restarts from its last written time.
     pub fn step(&mut self, dt: f64) -> Result<()> {
         let fused = self.fused_schedule(dt);
         let mut wstats = WallStats::default();
+        // Set again once the stages that write the element forces are done.
+        self.elements_kept = false;
         match fused {
             None => {
                 stage!(self.times.locate, self.locate())?;
@@ -437,7 +448,10 @@ impl Engine {
                 )?;
             }
             // The same stages block by block (see fused_schedule).
-            Some(with_walls) => wstats = self.fused(dt, with_walls)?,
+            Some(with_walls) => {
+                wstats = self.fused(dt, with_walls)?;
+                self.counters.fused_steps += 1;
+            }
         }
         self.elements_kept = self.keep_element_forces;
         let cstats = stage!(
@@ -466,7 +480,7 @@ impl Engine {
         Ok(())
     }
 
-    /// Whether this step can run stages 1-4 block by block of particles
+    /// Whether this step can run stages 1, 3 and 4 block by block of particles
     /// ([`Self::fused`]), and stage 6 (walls) with them (`Some(true)`):
     /// when none of them needs all particles at once. Each particle's
     /// locate, forces and integration read only its own state and the gas,
@@ -478,12 +492,47 @@ impl Engine {
     /// Collisions pair particles across blocks, so with them the walls run
     /// after the collisions, as their own stage.
     fn fused_schedule(&self, dt: f64) -> Option<bool> {
-        let staged = !self.fuse_stages
-            || self.mesh.is_none()
-            || !matches!(self.gas, GasSource::Cells(_))
-            || !matches!(self.dispersion, Dispersion::None(_))
-            || self.solids_stress.is_some();
-        (!staged).then(|| !self.collisions.is_active(self.cloud.len(), dt))
+        self.staged_because()
+            .is_none()
+            .then(|| !self.collisions.is_active(self.cloud.len(), dt))
+    }
+
+    /// Why the steps run stage by stage (see [`Self::fused_schedule`]), or
+    /// None when they run block by block.
+    fn staged_because(&self) -> Option<&'static str> {
+        if !self.fuse_stages {
+            Some("Engine::fuse_stages is off")
+        } else if self.mesh.is_none() {
+            Some("there is no mesh")
+        } else if !matches!(self.gas, GasSource::Cells(_)) {
+            Some("the analytic gas is sampled for all elements first")
+        } else if !matches!(self.dispersion, Dispersion::None(_)) {
+            Some("turbulent dispersion advances all particles' eddies first")
+        } else if self.solids_stress.is_some() {
+            Some("the solids stress needs all particles' volume fractions")
+        } else {
+            None
+        }
+    }
+
+    /// One line for the end-of-run log: how the steps ran.
+    pub fn schedule_report(&self) -> String {
+        match self.staged_because() {
+            None => format!(
+                "particle stages: locate, forces, integrate{} block by block in parallel \
+                 ({} of {} steps)",
+                if self.collisions.is_active(self.cloud.len(), 1.0) {
+                    " (walls after the collisions)"
+                } else {
+                    ", walls"
+                },
+                self.counters.fused_steps,
+                self.counters.steps
+            ),
+            Some(why) => {
+                format!("particle stages: one after the other over all particles ({why})")
+            }
+        }
     }
 
     /// Stages 1 (locate), 3 (forces) and 4 (integrate), and 6 (walls) when
@@ -498,19 +547,13 @@ impl Engine {
     /// particles and the rest of their blocks' stages run.
     fn fused(&mut self, dt: f64, with_walls: bool) -> Result<WallStats> {
         let start = Instant::now();
+        let at = self.step_at();
         let (Some(mesh), GasSource::Cells(fields)) = (self.mesh.as_ref(), &self.gas) else {
             return Err(Error::Runtime(
                 "particle step: the fused stages need a mesh and cell gas fields".into(),
             ));
         };
-        if self.cloud.elem_cell.len() != self.cloud.elem_pos.len() {
-            return Err(Error::Runtime(format!(
-                "locate: {} element cells for {} element positions",
-                self.cloud.elem_cell.len(),
-                self.cloud.elem_pos.len()
-            )));
-        }
-        crate::physics::forces::check_lengths(&self.cloud)?;
+        // (Block::of checks the arrays' lengths.)
         self.forces.prepare(&self.cloud);
         self.forces.skip_elements = !self.keep_element_forces;
         crate::dynamics::check(&self.cloud, &self.forces, dt)?;
@@ -580,12 +623,7 @@ impl Engine {
         let leaf_size = fused_leaf(all.len(), rayon::current_num_threads());
         let mut out = block::for_each(all, leaf_size, &leaf, &FusedOut::sum)?;
         if !out.stopped.is_empty() {
-            let at = StepAt {
-                seed: self.seed,
-                step: self.step,
-                time: self.time,
-            };
-            handle_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)?;
+            apply_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)?;
             for r in std::mem::take(&mut out.stopped) {
                 let all = Block::of(&mut self.cloud, &mut *lin, &mut *elem_beta)?;
                 advance(all.range(r)?, &mut out)?;
@@ -629,13 +667,7 @@ impl Engine {
             }
             return Ok(());
         };
-        if self.cloud.elem_cell.len() != self.cloud.elem_pos.len() {
-            return Err(Error::Runtime(format!(
-                "locate: {} element cells for {} element positions",
-                self.cloud.elem_cell.len(),
-                self.cloud.elem_pos.len()
-            )));
-        }
+        // (Block::of checks the arrays' lengths.)
         self.forces.prepare(&self.cloud);
         let crate::physics::ForceWorkspace {
             elem_beta,
@@ -656,14 +688,18 @@ impl Engine {
         Ok(())
     }
 
-    fn handle_outflow(&mut self) -> Result<()> {
-        let mesh = self.mesh.as_ref().expect("outflow needs a mesh");
-        let at = StepAt {
+    fn step_at(&self) -> StepAt {
+        StepAt {
             seed: self.seed,
             step: self.step,
             time: self.time,
-        };
-        handle_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)
+        }
+    }
+
+    fn handle_outflow(&mut self) -> Result<()> {
+        let mesh = self.mesh.as_ref().expect("outflow needs a mesh");
+        let at = self.step_at();
+        apply_outflow(mesh, self.outflow, at, &mut self.cloud, &mut self.counters)
     }
 
     /// The gas at element `e` without the turbulent fluctuation (the
@@ -909,7 +945,7 @@ struct StepAt {
 /// The outflow policy for the particles whose centroid left the mesh
 /// (`cell == u32::MAX` after the locate): put back into the injection box,
 /// or an error naming the particle.
-fn handle_outflow(
+fn apply_outflow(
     mesh: &Mesh,
     outflow: Outflow,
     at: StepAt,

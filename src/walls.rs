@@ -20,9 +20,10 @@
 //! wall (`n.(v + w x r) > 0`) and lies inside the face polygon; a particle
 //! already overlapping and approaching is hit now. The impulse uses the
 //! arm and inertia of the impact configuration. The impulse is applied
-//! before the drift, so the pipeline must call [`WallSet::run`] after the
-//! velocity update and before the position update of the step (kick,
-//! collide, drift), with the dt of that drift. Whatever the speed, a
+//! before the drift, so the pipeline must call [`WallSet::run`] (or
+//! [`WallSet::chunk`] for each block of particles) after the velocity
+//! update and before the position update of the step (kick, collide,
+//! drift), with the dt of that drift. Whatever the speed, a
 //! particle whose centroid is inside does not cross a wall during the drift. Up to [`MAX_HITS_PER_STEP`]
 //! sequential impacts per particle and step handle corners.
 //!
@@ -134,8 +135,9 @@ struct Face {
     tol: f64,
 }
 
-/// One task's particles: velocities, body angular velocities (both
-/// changed by impacts), positions, orientations and classes.
+/// The particles of one [`WallSet::chunk`] call: velocities, body angular
+/// velocities (both changed by impacts), positions, orientations and
+/// classes.
 pub struct WallChunk<'a> {
     pub v: &'a mut [Vec3],
     pub w: &'a mut [Vec3],

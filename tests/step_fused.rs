@@ -4,10 +4,14 @@
 //! state and the gas, so the two schedules must give the same bits, with
 //! wall impacts and particles leaving through an open boundary (the path
 //! where a block stops after the locate and the outflow policy puts the
-//! particle back) included, on 1 and 2 threads.
+//! particle back) included, on 1 and 2 threads, for two particle classes,
+//! dense and dilute gas, cell and linear interpolation, two drag models,
+//! with and without collisions.
 
-use cylflow::gas::{CellFields, GasProperties, GasSource};
+use cylflow::collide::{CollisionSettings, CollisionStage};
+use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
 use cylflow::mesh::{Mesh, Patch, PatchKind};
+use cylflow::physics::DragModelName;
 use cylflow::pipeline::{Engine, EngineSetup, Outflow};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
 use rand::RngExt;
@@ -35,22 +39,37 @@ fn open_top_box() -> Mesh {
     Mesh::from_parts(points, &faces, m.owner(), m.neighbour(), patches).expect("open-top box")
 }
 
-/// 2000 cylinders of 6 x 2 mm (4 elements) anywhere in the box, with random
+/// The ways the scene is varied: the interpolation of the gas velocity,
+/// the drag model, collisions (then only locate, forces and integrate run
+/// block by block, the walls after the collisions), and whether the steps
+/// keep the element forces.
+#[derive(Clone, Copy, Debug)]
+struct Variant {
+    linear: bool,
+    drag: DragModelName,
+    collisions: bool,
+    keep_elements: bool,
+}
+
+/// 2000 cylinders anywhere in the box, two in three of 6 x 2 mm (4
+/// elements), one in three of 12 x 2 mm (7 elements), with random
 /// orientations, velocities up to 10 m/s per axis and angular velocities up
-/// to 200 rad/s, in an upward gas of 8 m/s: within 300 steps of 0.1 ms some
-/// hit the walls and some leave through the top, to be recycled into the
-/// bottom.
-fn engine(fuse: bool) -> Engine {
+/// to 200 rad/s, in an upward gas of about 8 m/s that varies from cell to
+/// cell (velocity, its gradient for the linear interpolation, and the
+/// volume fraction 0.5 to 1, so that the drag laws take their dense and
+/// dilute branches): within 300 steps of 0.1 ms some hit the walls and some
+/// leave through the top, to be recycled into the bottom.
+fn engine(v: Variant, fuse: bool) -> Engine {
     let mesh = open_top_box();
-    let class = ParticleClass {
-        name: "pellet".into(),
-        length: 0.006,
+    let class = |name: &str, length: f64, n_elements: usize| ParticleClass {
+        name: name.into(),
+        length,
         diameter: 0.002,
         density: 800.0,
-        n_elements: 4,
+        n_elements,
     };
     let mut cloud = Cloud {
-        classes: vec![class],
+        classes: vec![class("pellet", 0.006, 4), class("rod", 0.012, 7)],
         ..Default::default()
     };
     let mut rng = cylflow::rng::stream(7, cylflow::rng::Purpose::Injection, 0, 0);
@@ -58,20 +77,27 @@ fn engine(fuse: bool) -> Engine {
     for i in 0..2000 {
         let x = Vec3::new(0.05 + r(0.09), 0.05 + r(0.09), 0.1 + r(0.19));
         let q = Quat::from_scaled_axis(Vec3::new(r(6.0), r(6.0), r(6.0)));
-        let v = Vec3::new(r(20.0), r(20.0), r(20.0));
+        let vel = Vec3::new(r(20.0), r(20.0), r(20.0));
         let w = Vec3::new(r(400.0), r(400.0), r(400.0));
-        cloud.push(i, 0, x, v, q, w);
+        cloud.push(i, u32::from(i % 3 == 2), x, vel, q, w);
     }
     let rho = 1.2;
-    let gas = GasSource::Cells(CellFields::uniform(
-        mesh.n_cells(),
+    let n = mesh.n_cells();
+    let mut f = CellFields::uniform(
+        n,
         Vec3::new(0.0, 0.0, 8.0),
         rho * Vec3::new(0.0, 0.0, -9.81),
         0.0,
         0.0,
         1.5e-5,
-    ));
-    let setup = EngineSetup {
+    );
+    for c in 0..n {
+        f.alpha[c] = [1.0, 0.95, 0.85, 0.7, 0.5][c % 5];
+        f.u[c] += Vec3::new((c % 7) as f64 * 0.3, (c % 11) as f64 * 0.1, 0.0);
+        f.grad_u[c][(0, 1)] = 30.0 * ((c % 13) as f64 - 6.0);
+        f.grad_u[c][(2, 2)] = 10.0 * ((c % 5) as f64 - 2.0);
+    }
+    let mut setup = EngineSetup {
         outflow: Outflow::Recycle {
             lo: Vec3::new(0.01, 0.01, 0.01),
             hi: Vec3::new(0.09, 0.09, 0.03),
@@ -79,14 +105,28 @@ fn engine(fuse: bool) -> Engine {
         ..EngineSetup::frozen(
             cloud,
             mesh,
-            gas,
+            GasSource::Cells(f),
             GasProperties { rho, nu: 1.5e-5 },
             Vec3::new(0.0, 0.0, -9.81),
         )
         .expect("setup")
     };
+    if v.linear {
+        setup.interpolation = Interpolation::Linear;
+    }
+    setup.force_settings.drag_model = v.drag;
+    if v.collisions {
+        setup.collisions = CollisionStage::new(
+            CollisionSettings {
+                weight: 200.0,
+                ..Default::default()
+            },
+            n,
+        );
+    }
     let mut e = Engine::new(setup).expect("engine");
     e.fuse_stages = fuse;
+    e.keep_element_forces = v.keep_elements;
     e
 }
 
@@ -117,49 +157,76 @@ fn state_bits(c: &Cloud) -> Vec<u64> {
     b
 }
 
-fn run(fuse: bool, threads: usize, keep_elements: bool) -> (Vec<u64>, u64, u64) {
+/// The state after 300 steps, the wall hits, the recycled particles, the
+/// collisions and the steps that ran block by block.
+fn run(v: Variant, fuse: bool, threads: usize) -> (Vec<u64>, [u64; 4]) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .expect("pool");
-    let mut e = engine(fuse);
-    e.keep_element_forces = keep_elements;
+    let mut e = engine(v, fuse);
     pool.install(|| {
         for _ in 0..300 {
             e.step(1e-4).expect("step");
         }
     });
+    let c = e.counters;
     (
         state_bits(&e.cloud),
-        e.counters.wall_hits,
-        e.counters.recycled,
+        [c.wall_hits, c.recycled, c.collisions, c.fused_steps],
     )
 }
 
 #[test]
 fn fused_and_staged_steps_give_the_same_bits() {
-    for keep in [true, false] {
-        let staged = run(false, 2, keep);
-        // The scene exercises both rare paths: wall impacts and recycling
-        // (so that the comparison covers them, not only free flight).
-        assert!(staged.1 > 100, "only {} wall hits", staged.1);
-        assert!(staged.2 > 10, "only {} particles recycled", staged.2);
+    let base = Variant {
+        linear: false,
+        drag: DragModelName::Gidaspow,
+        collisions: false,
+        keep_elements: true,
+    };
+    let variants = [
+        base,
+        Variant {
+            keep_elements: false,
+            ..base
+        },
+        Variant {
+            linear: true,
+            drag: DragModelName::HoelzerSommerfeld,
+            ..base
+        },
+        Variant {
+            collisions: true,
+            ..base
+        },
+    ];
+    for v in variants {
+        let (staged, [hits, recycled, collisions, fused_steps]) = run(v, false, 2);
+        // The scene exercises the rare paths (wall impacts, recycling,
+        // collisions when on), so that the comparison covers them, not only
+        // free flight; the staged run ran no step block by block.
+        assert!(hits > 100, "{v:?}: only {hits} wall hits");
+        assert!(recycled > 10, "{v:?}: only {recycled} particles recycled");
+        assert_eq!(
+            collisions > 0,
+            v.collisions,
+            "{v:?}: {collisions} collisions"
+        );
+        assert_eq!(fused_steps, 0, "{v:?}: staged run");
         for threads in [1, 2] {
-            let fused = run(true, threads, keep);
+            let fused = run(v, true, threads);
+            assert_eq!(fused.1[3], 300, "{v:?}: every step block by block");
             assert_eq!(
-                (fused.1, fused.2),
-                (staged.1, staged.2),
-                "wall hits and recycled particles, fused on {threads} thread(s) vs staged"
+                fused.1[..3],
+                [hits, recycled, collisions],
+                "{v:?}: wall hits, recycled particles and collisions, fused on {threads} \
+                 thread(s) vs staged"
             );
-            let differ = fused
-                .0
-                .iter()
-                .zip(&staged.0)
-                .filter(|(a, b)| a != b)
-                .count();
+            let differ = fused.0.iter().zip(&staged).filter(|(a, b)| a != b).count();
             assert_eq!(
                 differ, 0,
-                "{differ} numbers differ, fused on {threads} thread(s) vs staged (keep elements {keep})"
+                "{v:?}: {differ} numbers differ, fused on {threads} thread(s) vs staged"
             );
         }
     }

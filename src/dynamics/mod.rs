@@ -18,7 +18,9 @@ use crate::state::Cloud;
 
 /// Advance every particle by `dt` with the forces and torques in
 /// `cloud.force`/`cloud.torque` and the linearisation in `ws.lin` (both from
-/// [`crate::physics::compute_forces`] of this step).
+/// [`crate::physics::compute_forces`] of this step). The workspace is
+/// borrowed mutably only because the stage views the cloud and it as one
+/// [`Block`]; integration reads it.
 pub fn advance(cloud: &mut Cloud, ws: &mut ForceWorkspace, dt: f64) -> Result<()> {
     check(cloud, ws, dt)?;
     let ForceWorkspace {

@@ -150,7 +150,7 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
     /// The forces of one block's particles, sequentially.
     pub fn block(&self, b: Block) -> Result<()> {
         let Block {
-            first: _,
+            first,
             elem_first,
             id,
             class,
@@ -187,11 +187,9 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
                 .get(class[k] as usize)
                 .ok_or_else(|| Error::Runtime(format!("particle {}: unknown class", id[k])))?;
             let n = cc.n_elements;
-            let e0 = (elem_start[k] as usize)
-                .checked_sub(elem_first)
-                .filter(|&e| e + n <= elem_cell.len())
-                .ok_or_else(|| layout_error(id[k]))?;
-            let range = e0..e0 + n;
+            let range = block::element_range(elem_start[k], elem_first, n, elem_cell.len())
+                .ok_or_else(|| block::layout_error(first + k))?;
+            let e0 = range.start;
             let g0 = elem_first + e0;
             if g0 + n > self.gas.len() {
                 return Err(Error::Runtime(format!(
@@ -211,12 +209,6 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
         }
         Ok(())
     }
-}
-
-fn layout_error(id: u64) -> Error {
-    Error::Runtime(format!(
-        "force stage: elements of particle {id} are not contiguous in particle order"
-    ))
 }
 
 /// The particle state the force stage reads, for one block: velocity,

@@ -228,10 +228,6 @@ impl GasLanes {
         self.inv_nu[k..k + 2].copy_from_slice(&(rho / mu).to_array());
     }
     #[inline(always)]
-    pub fn set(&mut self, k: usize, g: GasState) {
-        (self.alpha[k], self.rho[k], self.mu[k], self.inv_nu[k]) = (g.alpha, g.rho, g.mu, g.inv_nu);
-    }
-    #[inline(always)]
     pub fn lane(&self, k: usize) -> GasState {
         GasState {
             alpha: self.alpha[k],
@@ -346,6 +342,8 @@ pub(crate) fn sphere_area(d_v: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::GasSample;
+    use crate::state::Vec3;
 
     fn class(length: f64, diameter: f64) -> ParticleClass {
         ParticleClass {
@@ -383,8 +381,13 @@ mod tests {
 
     /// The lane version of every model gives each lane the bits of the
     /// scalar one (the force stage uses the lanes, the tests and the
-    /// settling iterations the scalar): dense and dilute gas, low and high
-    /// Reynolds numbers (both branches of Gidaspow), a sphere and rods.
+    /// settling iterations the scalar), for a sphere and two rods, with the
+    /// lanes filled as the force stage fills them (`set_pair`). Half the
+    /// rounds draw gas and speeds anywhere (dense and dilute gas, low and
+    /// high Reynolds numbers: every branch of Gidaspow, lane by lane), half
+    /// keep all four lanes in Gidaspow's dilute branch below alpha Re =
+    /// 1000, where its lanes run in SSE2 pairs; the test counts that those
+    /// rounds did.
     #[test]
     fn lanes_match_the_scalar_models_bit_for_bit() {
         let mut seed = 0x2545_f491_4f6c_dd1du64;
@@ -402,24 +405,41 @@ mod tests {
                 DragModelName::HoelzerSommerfeld,
                 DragModelName::Stokes,
             ] {
-                for _ in 0..500 {
+                let mut dilute_rounds = 0;
+                for round in 0..1000 {
+                    let dilute = round % 2 == 0;
                     let mut gas = GasLanes::default();
-                    let mut states = [GasState::new(1.0, 1.2, 1.8e-5); LANES];
+                    let mut samples = [GasSample::at_rest(1.2, 1.8e-5, Vec3::zeros()); LANES];
                     let mut w = [0.0; LANES];
-                    for k in 0..LANES {
-                        // alpha in 0.4..1 (a quarter exactly 1), w up to 50 m/s.
-                        let alpha = if uniform() < 0.25 {
+                    for (k, g) in samples.iter_mut().enumerate() {
+                        // alpha in 0.4..1 or 0.8..1, a quarter exactly 1.
+                        let lo = if dilute { 0.8 } else { 0.4 };
+                        g.alpha = if uniform() < 0.25 {
                             1.0
                         } else {
-                            0.4 + 0.6 * uniform()
+                            lo + (1.0 - lo) * uniform()
                         };
-                        states[k] = GasState::new(alpha, 1.2, 1.8e-5 * (0.5 + uniform()));
-                        gas.set(k, states[k]);
-                        w[k] = 50.0 * uniform() * uniform();
+                        g.mu = 1.8e-5 * (0.5 + uniform());
+                        // Speeds up to 50 m/s, or below alpha Re = 1000.
+                        let w_max = if dilute {
+                            999.0 * g.mu / (g.rho * cc.d_v)
+                        } else {
+                            50.0
+                        };
+                        w[k] = w_max * uniform() * uniform();
                     }
+                    for k in (0..LANES).step_by(2) {
+                        gas.set_pair(k, &samples[k], &samples[k + 1]);
+                    }
+                    dilute_rounds += usize::from((0..LANES).all(|k| {
+                        let re_g = gas.alpha[k] * cc.d_v * w[k] * gas.inv_nu[k];
+                        gas.alpha[k] >= 0.8 && re_g < 1000.0
+                    }));
                     let lanes = resistance_lanes(model, &cc, &gas, w);
                     for k in 0..LANES {
-                        let one = resistance(model, &cc, &states[k], w[k]);
+                        let g = &samples[k];
+                        let state = GasState::new(g.alpha, g.rho, g.mu);
+                        let one = resistance(model, &cc, &state, w[k]);
                         let bits = |r: [f64; 3]| r.map(f64::to_bits);
                         assert_eq!(
                             bits([lanes.par[k], lanes.perp[k], lanes.dlog[k]]),
@@ -429,6 +449,26 @@ mod tests {
                         );
                     }
                 }
+                assert!(dilute_rounds >= 500, "{model:?}, L = {l}: {dilute_rounds}");
+            }
+        }
+    }
+
+    /// The orientation split in pairs is the scalar split, bit for bit, over
+    /// Reynolds numbers from 1e-6 to 1e5.
+    #[test]
+    fn split_pair_is_split() {
+        let cc = ClassConstants::new(&class(6e-3, 2e-3));
+        for i in 0..2000 {
+            let re = [1e-6 * 1.02f64.powi(i), 1e5 / 1.013f64.powi(i)];
+            let (p, t) = hoelzer_sommerfeld::split_pair(&cc.hs, wide::f64x2::new(re));
+            for (k, &r) in re.iter().enumerate() {
+                let (sp, st) = hoelzer_sommerfeld::split(&cc.hs, r);
+                assert_eq!(
+                    (p.to_array()[k].to_bits(), t.to_array()[k].to_bits()),
+                    (sp.to_bits(), st.to_bits()),
+                    "Re = {r}"
+                );
             }
         }
     }
