@@ -75,31 +75,14 @@ impl<'a> Block<'a> {
         lin: &'a mut [Linearisation],
         elem_beta: &'a mut [ElementBeta],
     ) -> Result<Self> {
-        let n = cloud.len();
-        let ne = cloud.n_elements_total();
-        let per_particle = [
-            cloud.id.len(),
-            cloud.class.len(),
-            cloud.elem_start.len(),
-            cloud.vel.len(),
-            cloud.q.len(),
-            cloud.omega.len(),
-            cloud.cell.len(),
-            cloud.force.len(),
-            cloud.torque.len(),
-            lin.len(),
-        ];
-        let per_element = [
-            cloud.elem_pos.len(),
-            cloud.elem_force.len(),
-            elem_beta.len(),
-        ];
-        if per_particle.iter().any(|&l| l != n) || per_element.iter().any(|&l| l != ne) {
+        crate::physics::check_cloud(cloud)?;
+        let (n, ne) = (cloud.len(), cloud.n_elements_total());
+        if lin.len() != n || elem_beta.len() != ne {
             return Err(Error::Runtime(format!(
-                "cloud arrays of inconsistent length: {n} positions, per-particle lengths \
-                 {per_particle:?}; {ne} element cells, per-element lengths {per_element:?} \
-                 (id, class, elem_start, vel, q, omega, cell, force, torque, linearisation; \
-                 elem_pos, elem_force, elem_beta)"
+                "force workspace for {} particles and {} elements, the cloud has {n} and {ne} \
+                 (ForceWorkspace::prepare sizes it)",
+                lin.len(),
+                elem_beta.len()
             )));
         }
         let Cloud {

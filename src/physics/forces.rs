@@ -67,7 +67,8 @@ pub fn compute_forces_at<G: GasAt>(
     block::for_each(all, LEAF, &|b| ctx.block(b), &|(), ()| ())
 }
 
-/// All per-particle arrays of the cloud must have the same length.
+/// All per-particle arrays of the cloud must have the same length, and so
+/// must all per-element arrays.
 pub(crate) fn check_lengths(c: &Cloud) -> Result<()> {
     let n = c.len();
     let lens = [
@@ -76,13 +77,19 @@ pub(crate) fn check_lengths(c: &Cloud) -> Result<()> {
         c.vel.len(),
         c.q.len(),
         c.omega.len(),
+        c.cell.len(),
         c.elem_start.len(),
         c.force.len(),
         c.torque.len(),
     ];
-    if lens.iter().any(|&l| l != n) || c.elem_force.len() != c.elem_cell.len() {
+    let ne = c.elem_cell.len();
+    if lens.iter().any(|&l| l != n) || c.elem_force.len() != ne || c.elem_pos.len() != ne {
         return Err(Error::Runtime(format!(
-            "cloud arrays of inconsistent length: {n} positions, per-particle lengths {lens:?}"
+            "cloud arrays of inconsistent length: {n} positions, per-particle lengths {lens:?} \
+             (id, class, vel, q, omega, cell, elem_start, force, torque); {ne} element cells, \
+             {} element forces, {} element positions",
+            c.elem_force.len(),
+            c.elem_pos.len()
         )));
     }
     Ok(())
