@@ -895,16 +895,18 @@ fn cell_gas<'a>(
 }
 
 /// Particles per block of the fused stages ([`Engine::fused`]): at least
-/// 8 blocks per thread, so that a thread that starts late (waking a
+/// 16 blocks per thread, so that a thread that starts late (waking a
 /// sleeping worker took 25-35 us on the 2-core test machine) or finishes
-/// early steals blocks from the other instead of waiting for it, and
-/// between 64 and 256 cylinders (of 4 elements, 11-50 us of work: far above
-/// the cost of a task, and at most ~90 kB of particle and element data,
-/// which stays in the cache from the locate to the walls). Measured with
-/// step_best, 1e3 cylinders on 2 threads: blocks of 256 gave 25 M
-/// element-steps/s, of 64 gave 29-38 M; 1e4: 31 and 40 M.
+/// early steals blocks from the other instead of waiting for it (and falls
+/// asleep less often at the end of a step), and between 32 and 256
+/// cylinders (of 4 elements, 6-50 us of work: far above the cost of a
+/// task, and at most ~90 kB of particle and element data, which stays in
+/// the cache from the locate to the walls). Measured with step_best, 1e3
+/// cylinders on 2 threads: blocks of 256 gave 25 M element-steps/s, of 64
+/// gave 29-38 M; 1e4: 31 and 40 M; criterion, 1e3 on 2 threads, blocks of
+/// 125 / 64 / 32: 35-40 / 36-39 / 38-40 M.
 fn fused_leaf(n: usize, threads: usize) -> usize {
-    (n / (8 * threads.max(1))).clamp(64, 256)
+    (n / (16 * threads.max(1))).clamp(32, 256)
 }
 
 /// What the blocks of [`Engine::fused`] report: their wall impacts, the
