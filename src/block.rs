@@ -260,3 +260,28 @@ where
     );
     Ok(combine(ra?, rb?))
 }
+
+/// How long [`keep_warm`] keeps the other workers looking for work.
+const KEEP_WARM: std::time::Duration = std::time::Duration::from_micros(50);
+
+/// Keeps the pool's other workers awake for [`KEEP_WARM`] after a step, so
+/// that the next step's blocks are taken at once: a rayon worker that finds
+/// no work for a few microseconds goes to sleep, and waking it took 25-35
+/// us on the 2-core test machine, a third of a step of 1e3 cylinders on 2
+/// threads. Each worker that takes one of these jobs polls the pool
+/// (`rayon::yield_now`, which runs any pending job, the next step's blocks
+/// included) and ends at the first job it ran or after `KEEP_WARM`, so at
+/// most 50 us of spinning per worker and step; none on one thread.
+pub fn keep_warm() {
+    for _ in 1..rayon::current_num_threads() {
+        rayon::spawn(|| {
+            let start = std::time::Instant::now();
+            while start.elapsed() < KEEP_WARM {
+                match rayon::yield_now() {
+                    Some(rayon::Yield::Idle) => std::hint::spin_loop(),
+                    _ => return,
+                }
+            }
+        });
+    }
+}

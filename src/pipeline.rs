@@ -477,6 +477,7 @@ impl Engine {
         self.counters.steps += 1;
         self.step += 1;
         self.time += dt;
+        block::keep_warm();
         Ok(())
     }
 
