@@ -272,6 +272,8 @@ const KEEP_WARM: std::time::Duration = std::time::Duration::from_micros(50);
 /// (`rayon::yield_now`, which runs any pending job, the next step's blocks
 /// included) and ends at the first job it ran or after `KEEP_WARM`, so at
 /// most 50 us of spinning per worker and step; none on one thread.
+/// (Each job is one small heap allocation by `rayon::spawn`, the only one
+/// of a step: ~50 ns, against the microseconds of a wake-up.)
 pub fn keep_warm() {
     for _ in 1..rayon::current_num_threads() {
         rayon::spawn(|| {
