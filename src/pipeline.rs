@@ -575,6 +575,7 @@ impl Engine {
             lin,
             class_constants,
             skip_elements,
+            ..
         } = &mut self.forces;
         let forces = crate::physics::ForceCtx::new(
             &gas,

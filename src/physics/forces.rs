@@ -47,13 +47,14 @@ pub fn compute_forces_at<G: GasAt>(
     gravity: Vec3,
     ws: &mut ForceWorkspace,
 ) -> Result<()> {
-    check_lengths(cloud)?;
+    // (Block::of checks the cloud's array lengths.)
     ws.prepare(cloud);
     let ForceWorkspace {
         elem_beta,
         lin,
         class_constants,
         skip_elements,
+        ..
     } = ws;
     let ctx = ForceCtx::new(
         gas,

@@ -299,6 +299,9 @@ pub struct ForceWorkspace {
     /// sub-steps between deposits and frozen-gas runs need not store 48
     /// bytes per element (see [`crate::pipeline::Engine::keep_element_forces`]).
     pub skip_elements: bool,
+    /// The classes `class_constants` were computed from: [`Self::prepare`]
+    /// runs once or twice a step, and rebuilds them only when these change.
+    constants_of: Vec<crate::state::ParticleClass>,
 }
 
 impl ForceWorkspace {
@@ -311,10 +314,11 @@ impl ForceWorkspace {
         self.elem_beta
             .resize(cloud.n_elements_total(), ElementBeta::default());
         self.lin.resize(cloud.len(), Linearisation::default());
-        self.class_constants
-            .resize(cloud.classes.len(), ClassConstants::default());
-        for (cc, c) in self.class_constants.iter_mut().zip(&cloud.classes) {
-            *cc = ClassConstants::new(c);
+        if self.constants_of != cloud.classes {
+            self.class_constants.clear();
+            self.class_constants
+                .extend(cloud.classes.iter().map(ClassConstants::new));
+            self.constants_of.clone_from(&cloud.classes);
         }
     }
 }
