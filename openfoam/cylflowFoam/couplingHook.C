@@ -818,6 +818,7 @@ std::string Foam::couplingHook::publishExport()
             get<std::uint32_t>(header_.data(), ex::offset::flags)
         );
         storeRelease64(segment_, ex::offset::solverSeq, couplingIndex_);
+        ex::futexWake(segment_, ex::offset::solverSeq);
         return std::string();
     }
 
@@ -922,7 +923,22 @@ Foam::couplingHook::outcome Foam::couplingHook::waitForImport
             continue;
         }
 
-        std::this_thread::sleep_for(sleep);
+        if (shm)
+        {
+            // The engine's publish wakes this wait (futex on engine_seq, the
+            // value just seen: a publish in between ends it at once).
+            ex::futexWait
+            (
+                segment_,
+                ex::offset::engineSeq,
+                loadAcquire64(segment_, ex::offset::engineSeq),
+                1000L*sleep.count()
+            );
+        }
+        else
+        {
+            std::this_thread::sleep_for(sleep);
+        }
         sleep = std::min(2*sleep, maxSleep);
 
         const clock::time_point now = clock::now();

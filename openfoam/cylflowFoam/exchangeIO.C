@@ -3,10 +3,22 @@
 #include <algorithm>
 #include <cerrno>
 
+#include <climits>
+#include <cstdint>
+#include <ctime>
+
 #include <fcntl.h>
+#include <linux/futex.h>
 #include <signal.h>
 #include <sys/stat.h>
+#include <sys/syscall.h>
 #include <unistd.h>
+
+static_assert
+(
+    __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__,
+    "the futex word is the low half of a 64-bit counter: little-endian hosts"
+);
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -38,6 +50,37 @@ std::string getText
 {
     const char* s = reinterpret_cast<const char*>(base + off);
     return std::string(s, strnlen(s, bytes));
+}
+
+void futexWake(unsigned char* base, const std::size_t off)
+{
+    // Not FUTEX_PRIVATE: the waiter is another process.
+    ::syscall(SYS_futex, base + off, FUTEX_WAKE, INT_MAX, nullptr, nullptr, 0);
+}
+
+void futexWait
+(
+    const unsigned char* base,
+    const std::size_t off,
+    const std::uint64_t seen,
+    const long nanoseconds
+)
+{
+    struct timespec ts;
+    ts.tv_sec = nanoseconds/1000000000L;
+    ts.tv_nsec = nanoseconds%1000000000L;
+    // Returns at a wake-up, at the time-out, or at once (EAGAIN) if the word
+    // no longer holds the value seen; the caller tests the counter itself.
+    ::syscall
+    (
+        SYS_futex,
+        base + off,
+        FUTEX_WAIT,
+        static_cast<std::uint32_t>(seen),
+        &ts,
+        nullptr,
+        0
+    );
 }
 
 std::string errnoText(const std::string& what)

@@ -95,6 +95,22 @@ inline void storeRelease64
     );
 }
 
+//- Wake every process waiting in futexWait on the low 32 bits of the
+//  64-bit header counter at base + off (EXCHANGE.md: "Waiting"; a
+//  little-endian host: the low half is the first 4 bytes)
+void futexWake(unsigned char* base, const std::size_t off);
+
+//- Wait at most the given time while the low 32 bits of the 64-bit header
+//  counter at base + off still equal the low 32 bits of seen (futex(2) on
+//  the shared mapping: the peer's futexWake ends the wait at once)
+void futexWait
+(
+    const unsigned char* base,
+    const std::size_t off,
+    const std::uint64_t seen,
+    const long nanoseconds
+);
+
 //- Release store of a 32-bit header counter
 inline void storeRelease32
 (

@@ -627,7 +627,7 @@ impl Poll for ShmExport<'_> {
         self.shm.peer_message()
     }
     fn pause(&mut self, d: std::time::Duration) {
-        std::thread::sleep(d)
+        self.shm.wait_solver(d)
     }
 }
 

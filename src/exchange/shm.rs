@@ -145,10 +145,24 @@ impl Shm {
         unsafe { atomic_u64(&self.map, offsets::SOLVER_SEQ) }.load(Ordering::Acquire)
     }
 
-    /// Release-stores `engine_seq = seq`, publishing the import block.
+    /// Release-stores `engine_seq = seq`, publishing the import block, and
+    /// wakes the solver if it waits on it (futex, see [`Self::wait_solver`]).
     pub fn publish(&self, seq: u64) {
         // SAFETY: in bounds, 8-aligned.
         unsafe { atomic_u64(&self.map, offsets::ENGINE_SEQ) }.store(seq, Ordering::Release);
+        // SAFETY: the counter's low half lies in the mapping (futex_word).
+        unsafe { futex_wake(futex_word(&self.map, offsets::ENGINE_SEQ)) };
+    }
+
+    /// Waits at most `d` while `solver_seq` still holds the value it has
+    /// now (EXCHANGE.md, "Waiting": futex(2) on the low 32 bits of the
+    /// counter in the shared mapping; the solver's publish wakes it at once,
+    /// where a sleep of the back-off could cost up to its cap, 1 ms, per
+    /// coupling step).
+    pub fn wait_solver(&self, d: Duration) {
+        let seen = self.solver_seq();
+        // SAFETY: the counter's low half lies in the mapping.
+        unsafe { futex_wait(futex_word(&self.map, offsets::SOLVER_SEQ), seen as u32, d) };
     }
 
     fn engine_status(&self) -> &AtomicU32 {
@@ -298,6 +312,56 @@ fn host_eq(field: &[u8; 64], ours: &str) -> bool {
 unsafe fn atomic_u64(map: &MmapRaw, off: usize) -> &AtomicU64 {
     debug_assert!(off.is_multiple_of(8) && off + 8 <= map.len());
     unsafe { &*map.as_ptr().add(off).cast::<AtomicU64>() }
+}
+
+/// The futex word of the 64-bit counter at `off`: its low half, the first
+/// four bytes on a little-endian host.
+///
+/// # Safety
+/// `off` must be 8-aligned and `off + 8 <= map.len()`.
+unsafe fn futex_word(map: &MmapRaw, off: usize) -> *const u32 {
+    const {
+        assert!(
+            cfg!(target_endian = "little"),
+            "the futex word is the low half of a 64-bit counter: little-endian hosts"
+        )
+    };
+    debug_assert!(off.is_multiple_of(8) && off + 8 <= map.len());
+    unsafe { map.as_ptr().add(off).cast::<u32>() }
+}
+
+/// Wakes every process waiting on `word` (not FUTEX_PRIVATE: the waiter is
+/// another process).
+///
+/// # Safety
+/// `word` must point into a live shared mapping, 4-aligned.
+unsafe fn futex_wake(word: *const u32) {
+    unsafe {
+        libc::syscall(libc::SYS_futex, word, libc::FUTEX_WAKE, i32::MAX, 0usize, 0usize, 0u32);
+    }
+}
+
+/// Waits at most `d` while `*word == seen` (returns at a wake-up, at the
+/// time-out, or at once if the word changed; the caller tests the counter).
+///
+/// # Safety
+/// `word` must point into a live shared mapping, 4-aligned.
+unsafe fn futex_wait(word: *const u32, seen: u32, d: Duration) {
+    let ts = libc::timespec {
+        tv_sec: d.as_secs() as libc::time_t,
+        tv_nsec: d.subsec_nanos() as libc::c_long,
+    };
+    unsafe {
+        libc::syscall(
+            libc::SYS_futex,
+            word,
+            libc::FUTEX_WAIT,
+            seen,
+            &ts as *const libc::timespec,
+            0usize,
+            0u32,
+        );
+    }
 }
 
 /// # Safety
