@@ -337,7 +337,15 @@ unsafe fn futex_word(map: &MmapRaw, off: usize) -> *const u32 {
 /// `word` must point into a live shared mapping, 4-aligned.
 unsafe fn futex_wake(word: *const u32) {
     unsafe {
-        libc::syscall(libc::SYS_futex, word, libc::FUTEX_WAKE, i32::MAX, 0usize, 0usize, 0u32);
+        libc::syscall(
+            libc::SYS_futex,
+            word,
+            libc::FUTEX_WAKE,
+            i32::MAX,
+            0usize,
+            0usize,
+            0u32,
+        );
     }
 }
 
