@@ -46,6 +46,12 @@ pub struct EngineState {
     pub alpha: Vec<f64>,
 }
 
+/// A time for messages: ten significant digits, so that a sum of steps
+/// prints as the time the user set (`0.5`, not `0.4999999999999776`).
+pub fn display_time(t: f64) -> String {
+    time_name(t, 10)
+}
+
 /// OpenFOAM's time-directory name of `t` (`timeFormat general`,
 /// `timePrecision p`): like C's `%.{p}g`.
 pub fn time_name(t: f64, precision: usize) -> String {
@@ -259,7 +265,6 @@ pub fn build_engine(
     let n_cells = mesh.as_ref().map(|m| m.n_cells()).unwrap_or(0);
     let mut cs = coupling.unwrap_or_default();
     cs.c_eps3 = props.coupling.c_eps3;
-    cs.nu_gas = gp.nu;
     cs.spreading = match props.coupling.volume_fraction.as_str() {
         "counting" => None,
         "spread" => Some(Spreading {
@@ -279,10 +284,12 @@ pub fn build_engine(
         props.injection.min,
         props.injection.max,
     ) {
-        ("random", Some(lo), Some(hi)) if props.outflow == "recycle" => Outflow::Recycle {
-            lo: Vec3::from(lo),
-            hi: Vec3::from(hi),
-        },
+        ("random", Some(lo), Some(hi)) if props.outflow == crate::config::OutflowName::Recycle => {
+            Outflow::Recycle {
+                lo: Vec3::from(lo),
+                hi: Vec3::from(hi),
+            }
+        }
         _ => Outflow::Error,
     };
     let spreading = cs.spreading.is_some();
@@ -493,8 +500,9 @@ fn run_frozen(case: &Path, opts: &RunOptions) -> Result<()> {
         )
     })?;
     eprintln!(
-        "cylflow: frozen gas, {} cylinders ({} elements), dt = {} s to t = {} s",
+        "cylflow: frozen gas, {} {} ({} elements), dt = {} s to t = {} s",
         engine.cloud.len(),
+        engine.cloud.noun(),
         engine.cloud.n_elements_total(),
         run.delta_t,
         run.end_time
@@ -523,7 +531,7 @@ fn run_frozen(case: &Path, opts: &RunOptions) -> Result<()> {
     progress.finish();
     eprintln!(
         "cylflow: done at t = {} s; {}; stage times:\n{}",
-        engine.time,
+        display_time(engine.time),
         engine.schedule_report(),
         engine.times.report()
     );
@@ -623,18 +631,28 @@ pub fn check(case: &Path) -> Result<()> {
             .count();
         total_mass += n as f64 * c.mass();
         let (v_t, tau) = terminal_velocity(c, &props.forces, gp.rho, mu, g);
-        println!(
-            "class {:<8} {n} cylinders, L = {} m, d = {} m (L/d = {:.2}), rho_p = {} kg/m3, \
-             {} elements, mass {:.4e} kg, d_v = {:.4e} m",
-            c.name,
-            c.length,
-            c.diameter,
-            c.length / c.diameter,
-            c.density,
-            c.n_elements,
-            c.mass(),
-            c.equivalent_diameter()
-        );
+        if c.is_sphere() {
+            println!(
+                "class {:<8} {n} spheres, d = {} m, rho_p = {} kg/m3, mass {:.4e} kg",
+                c.name,
+                c.diameter,
+                c.density,
+                c.mass()
+            );
+        } else {
+            println!(
+                "class {:<8} {n} cylinders, L = {} m, d = {} m (L/d = {:.2}), rho_p = {} kg/m3, \
+                 {} elements, mass {:.4e} kg, d_v = {:.4e} m",
+                c.name,
+                c.length,
+                c.diameter,
+                c.length / c.diameter,
+                c.density,
+                c.n_elements,
+                c.mass(),
+                c.equivalent_diameter()
+            );
+        }
         println!(
             "            terminal velocity {v_t:.4} m/s in still gas ({:?} drag, orientation \
              average), relaxation time tau_p = {tau:.4e} s, Stokes number tau_p v_t / L_min = {:.3e}",
@@ -648,8 +666,9 @@ pub fn check(case: &Path) -> Result<()> {
         }
     }
     println!(
-        "particles   {} cylinders, {} elements, total mass {:.4e} kg",
+        "particles   {} {}, {} elements, total mass {:.4e} kg",
         engine.cloud.len(),
+        engine.cloud.noun(),
         engine.cloud.n_elements_total(),
         total_mass
     );
@@ -705,4 +724,31 @@ pub fn check(case: &Path) -> Result<()> {
     );
     println!("check       all inputs are valid");
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{display_time, time_name};
+
+    /// OpenFOAM names time directories with C's `%.{p}g` (timeFormat
+    /// general); these are printf's own results for the same arguments.
+    #[test]
+    fn time_names_follow_printf_general() {
+        assert_eq!(time_name(0.0, 6), "0");
+        assert_eq!(time_name(0.0002, 6), "0.0002");
+        assert_eq!(time_name(0.1 + 0.2, 6), "0.3");
+        assert_eq!(time_name(1e-5, 6), "1e-05");
+        assert_eq!(time_name(123456789.0, 6), "1.23457e+08");
+        assert_eq!(time_name(2.5, 6), "2.5");
+    }
+
+    /// A time summed from 2500 steps of 2e-4 s prints as the end time set.
+    #[test]
+    fn message_times_hide_the_summation_error() {
+        let t = (0..2500).fold(0.0_f64, |t, _| t + 2e-4);
+        assert_ne!(t, 0.5);
+        assert_eq!(display_time(t), "0.5");
+        assert_eq!(display_time(0.4999999999999776), "0.5");
+        assert_eq!(display_time(0.0123), "0.0123");
+    }
 }

@@ -51,8 +51,8 @@ pub struct CloudProperties {
     pub coupling: CouplingDict,
     /// Particles leaving through an open boundary: `recycle` (back into the
     /// injection box, as a riser's return leg does) or `error` (closed beds).
-    #[serde(default = "default_outflow")]
-    pub outflow: String,
+    #[serde(default)]
+    pub outflow: OutflowName,
     /// Patches that are not walls for the gas but are for the particles
     /// (`wallPatches (inlet);`: a distributor plate under a bed).
     #[serde(default)]
@@ -85,8 +85,18 @@ impl PlateDict {
     }
 }
 
-fn default_outflow() -> String {
-    "recycle".into()
+/// `outflow recycle | error;`: what happens to a particle whose centroid
+/// leaves the mesh through an open boundary. `recycle` needs a `random`
+/// injection box to put the particle back into; with a table injection a
+/// leaving particle is an error whatever this says.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum OutflowName {
+    /// Back into the injection box at rest (a riser's return leg).
+    #[default]
+    Recycle,
+    /// Stop with an error naming the particle (closed beds).
+    Error,
 }
 
 /// `turbulence { model Langevin; }`: the turbulent dispersion model.
@@ -289,6 +299,10 @@ pub struct RunDict {
     pub write_interval: f64,
 }
 
+/// The most steps a frozen-gas run may take: about a day at 10 us per step
+/// for a small cloud; more is a mistyped `deltaT`, not a plan.
+const MAX_RUN_STEPS: f64 = 1e10;
+
 impl CloudProperties {
     pub fn path(case: &Path) -> PathBuf {
         case.join("constant").join("cylinderCloudProperties")
@@ -420,17 +434,49 @@ impl CloudProperties {
         if !["random", "vertical", "horizontal"].contains(&self.injection.orientation.as_str()) {
             return bad(
                 "injection.orientation".into(),
-                "expected `random`, `vertical` or `horizontal`",
+                &format!(
+                    "expected `random`, `vertical` or `horizontal`, found `{}`",
+                    self.injection.orientation
+                ),
             );
         }
         self.solids_stress.model(path)?;
-        if let Some(r) = &self.run
-            && !(r.delta_t > 0.0 && r.end_time > 0.0 && r.write_interval > 0.0)
-        {
-            return bad(
-                "run".into(),
-                "expected positive endTime, deltaT and writeInterval",
-            );
+        if let Some(r) = &self.run {
+            for (key, v) in [
+                ("endTime", r.end_time),
+                ("deltaT", r.delta_t),
+                ("writeInterval", r.write_interval),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(
+                        format!("run.{key}"),
+                        &format!("expected a positive time in seconds, found {v}"),
+                    );
+                }
+            }
+            let steps = r.end_time / r.delta_t;
+            if steps < 1.0 - 1e-9 {
+                return bad(
+                    "run.deltaT".into(),
+                    &format!(
+                        "deltaT {} s exceeds endTime {} s: the run would take no step; \
+                         expected deltaT <= endTime",
+                        crate::app::display_time(r.delta_t),
+                        crate::app::display_time(r.end_time)
+                    ),
+                );
+            }
+            if steps > MAX_RUN_STEPS {
+                return bad(
+                    "run.deltaT".into(),
+                    &format!(
+                        "deltaT {} s takes {steps:.3e} steps to endTime {} s; expected at \
+                         most {MAX_RUN_STEPS:e} steps (a larger deltaT)",
+                        crate::app::display_time(r.delta_t),
+                        crate::app::display_time(r.end_time)
+                    ),
+                );
+            }
         }
         Ok(())
     }

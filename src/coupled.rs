@@ -243,7 +243,14 @@ pub fn advance_coupling_step(
         eps_su: &mut *imp.eps_su,
         eps_sp: &mut *imp.eps_sp,
     };
-    let stats = engine.deposit(gas.u, gas.k, gas.epsilon, info.turbulent, &mut fields)?;
+    let stats = engine.deposit(
+        gas.u,
+        gas.k,
+        gas.epsilon,
+        gas.nu,
+        info.turbulent,
+        &mut fields,
+    )?;
     let alpha: &[f64] = fields.alpha;
     engine.set_alpha(alpha);
     Ok(stats)
@@ -277,10 +284,11 @@ fn coupled_loop(
         return Err(e);
     }
     eprintln!(
-        "cylflow: coupled through {} ({} cells), {} cylinders, {} sub-steps per coupling step",
+        "cylflow: coupled through {} ({} cells), {} {}, {} sub-steps per coupling step",
         ex.location().display(),
         ex.n_cells(),
         engine.cloud.len(),
+        engine.cloud.noun(),
         props.sub_steps
     );
     let mut out = ParticleOutput::new(case)?;
@@ -326,7 +334,10 @@ fn coupled_loop(
             Ok(())
         })();
         if let Err(e) = step_result {
-            let msg = format!("the particle engine failed at t = {} s: {e}", engine.time);
+            let msg = format!(
+                "the particle engine failed at t = {} s: {e}",
+                crate::app::display_time(engine.time)
+            );
             ex.fail(&msg);
             return Err(Error::Runtime(msg));
         }
@@ -340,7 +351,7 @@ fn coupled_loop(
     ex.finish()?;
     eprintln!(
         "cylflow: done at t = {} s: {}\n{}\nstage times:\n{}",
-        engine.time,
+        crate::app::display_time(engine.time),
         engine.counters_report(),
         engine.schedule_report(),
         engine.times.report()

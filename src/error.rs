@@ -50,7 +50,8 @@ impl Error {
     pub fn in_stage(self, stage: &str, step: u64, time: f64) -> Self {
         match self {
             Error::Runtime(m) => Error::Runtime(format!(
-                "particle step {step} (t = {time} s), stage {stage}: {m}"
+                "particle step {step} (t = {} s), stage {stage}: {m}",
+                crate::app::display_time(time)
             )),
             other => other,
         }

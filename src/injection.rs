@@ -93,21 +93,61 @@ pub fn inject(case: &Path, props: &CloudProperties, mesh: Option<&Mesh>) -> Resu
     let inj = &props.injection;
     match inj.kind.as_str() {
         "file" => read_table(case, inj, &mut cloud)?,
-        _ => random_box(props, inj, mesh, &classes, &mut cloud)?,
+        _ => random_box(case, props, inj, mesh, &classes, &mut cloud)?,
     }
     Ok(cloud)
 }
 
+/// A point as the dictionaries write it: `(x y z)`.
+fn point_text(p: &Vec3) -> String {
+    format!("({} {} {})", p.x, p.y, p.z)
+}
+
+/// Random sequential addition of non-overlapping spheres jams at a solid
+/// fraction of 0.384 (Talbot, Schaaf & Tarjus 1991, Mol. Phys. 72: the 3-D
+/// jamming limit of random sequential adsorption); elongated bodies jam
+/// lower. Beyond this fraction of the box a random placement cannot finish,
+/// so it is refused at once instead of retried for minutes.
+const RANDOM_PLACEMENT_LIMIT: f64 = 0.3;
+
+/// Placement attempts in a row that may fail before the box is declared
+/// full (near jamming the acceptance rate falls to about 1 in 10^3).
+const MAX_FAILURES_IN_A_ROW: usize = 100_000;
+
 fn random_box(
+    case: &Path,
     props: &CloudProperties,
     inj: &InjectionDict,
     mesh: Option<&Mesh>,
     classes: &[(crate::state::ParticleClass, usize)],
     cloud: &mut Cloud,
 ) -> Result<()> {
-    let path = CloudProperties::path(Path::new("constant"));
+    let path = CloudProperties::path(case);
     let lo = Vec3::from(inj.min.unwrap_or_default());
     let hi = Vec3::from(inj.max.unwrap_or_default());
+    let noun = if classes.iter().all(|(c, _)| c.is_sphere()) {
+        "spheres"
+    } else {
+        "cylinders"
+    };
+    let box_volume = (hi - lo).iter().map(|e| e.max(0.0)).product::<f64>();
+    let solid: f64 = classes.iter().map(|(c, n)| *n as f64 * c.volume()).sum();
+    if solid > RANDOM_PLACEMENT_LIMIT * box_volume {
+        return Err(Error::input(
+            path,
+            "injection",
+            format!(
+                "the {noun} ({solid:.3e} m3) would fill {:.0} % of the box {}..{} \
+                 ({box_volume:.3e} m3); random placement without overlap jams near 38 %: \
+                 expected at most {:.0} % (a larger box or fewer {noun}), or a table of \
+                 positions (`injection {{ type file; file ...; }}`)",
+                100.0 * solid / box_volume,
+                point_text(&lo),
+                point_text(&hi),
+                100.0 * RANDOM_PLACEMENT_LIMIT
+            ),
+        ));
+    }
     let vel = Vec3::from(inj.velocity.unwrap_or_default());
     let max_len = classes
         .iter()
@@ -128,19 +168,33 @@ fn random_box(
     let mut rng = stream(props.seed, Purpose::Injection, 0, 0);
     let max_attempts = 200 * total.max(1) + 10_000;
     let mut attempts = 0usize;
+    // Rejections by reason, for the message when placement gives up.
+    let (mut overlapping, mut outside, mut in_a_row) = (0usize, 0usize, 0usize);
     for (ci, (class, n)) in classes.iter().enumerate() {
         let mut placed = 0;
         while placed < *n {
             attempts += 1;
-            if attempts > max_attempts {
+            // A box that misses the mesh shows itself within the first
+            // thousand candidates (fewer than 0.1 % of it inside).
+            let misses_mesh = cloud.is_empty() && overlapping == 0 && outside >= 1000;
+            if attempts > max_attempts || in_a_row >= MAX_FAILURES_IN_A_ROW || misses_mesh {
+                let hint = if outside > 0 && cloud.is_empty() && overlapping == 0 {
+                    "the box lies outside the mesh (no candidate position was inside it): \
+                     expected `min` and `max` inside constant/polyMesh"
+                        .to_string()
+                } else {
+                    format!("expected a larger box or fewer {noun}")
+                };
                 return Err(Error::input(
                     path,
                     "injection",
                     format!(
-                        "could place only {} of {total} cylinders without overlap in the box \
-                         {lo:?}..{hi:?} (inside the mesh) after {max_attempts} attempts; \
-                         expected a larger box or fewer cylinders",
-                        cloud.len()
+                        "could place only {} of {total} {noun} without overlap in the box \
+                         {}..{} after {attempts} attempts ({overlapping} overlapped \
+                         another particle, {outside} were not wholly inside the mesh); {hint}",
+                        cloud.len(),
+                        point_text(&lo),
+                        point_text(&hi)
                     ),
                 ));
             }
@@ -175,6 +229,8 @@ fn random_box(
                 }
             }
             if !ok {
+                overlapping += 1;
+                in_a_row += 1;
                 continue;
             }
             if let Some(m) = mesh {
@@ -195,6 +251,8 @@ fn random_box(
                     x - r * perp,
                 ];
                 if probes.iter().any(|p| m.locate(p, None).is_none()) {
+                    outside += 1;
+                    in_a_row += 1;
                     continue;
                 }
             }
@@ -202,6 +260,7 @@ fn random_box(
             let i = cloud.push(id, ci as u32, x, vel, q, Vec3::zeros());
             bins.entry(k).or_default().push(i);
             placed += 1;
+            in_a_row = 0;
         }
     }
     Ok(())

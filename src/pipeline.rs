@@ -954,6 +954,7 @@ impl Engine {
         gas_u: &[f64],
         gas_k: &[f64],
         gas_eps: &[f64],
+        gas_nu: &[f64],
         turbulent: bool,
         out: &mut CellFields,
     ) -> Result<DepositStats> {
@@ -992,6 +993,7 @@ impl Engine {
             u: gas_u,
             k: gas_k,
             epsilon: gas_eps,
+            nu: gas_nu,
             turbulent,
         };
         let stats = self
@@ -1122,7 +1124,9 @@ fn apply_outflow(
                 return Err(Error::Runtime(format!(
                     "particle {} left the domain at {:?} (time {} s); a closed bed \
                      expects none to leave (check the wall patches of constant/polyMesh/boundary)",
-                    cloud.id[i], cloud.pos[i], at.time
+                    cloud.id[i],
+                    cloud.pos[i],
+                    crate::app::display_time(at.time)
                 )));
             }
             Outflow::Recycle { lo, hi } => {

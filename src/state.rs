@@ -129,6 +129,16 @@ impl Cloud {
     pub fn n_elements_total(&self) -> usize {
         self.elem_cell.len()
     }
+    /// What the cloud's particles are called in messages: `cylinders`,
+    /// `spheres`, or `particles` for a mix of both.
+    pub fn noun(&self) -> &'static str {
+        let spheres = self.classes.iter().filter(|c| c.is_sphere()).count();
+        match spheres {
+            0 => "cylinders",
+            n if n == self.classes.len() => "spheres",
+            _ => "particles",
+        }
+    }
     pub fn class_of(&self, i: usize) -> &ParticleClass {
         &self.classes[self.class[i] as usize]
     }

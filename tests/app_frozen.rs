@@ -60,6 +60,74 @@ fn check_summarises_the_scene() {
     );
 }
 
+/// A cloud of beads is reported as spheres, with no cylinder length, and a
+/// run's closing line gives the end time as set, not the sum of its steps.
+#[test]
+fn beads_are_called_spheres_and_times_print_as_set() {
+    let dir = case("frozen_spheres", |t| {
+        set_end(t, "0.01").replace(
+            "pellet { length 0.01; diameter 0.003; density 800; nElements 4; number 60; }",
+            "bead { shape sphere; diameter 0.003; density 2500; number 60; }",
+        )
+    });
+    let o = cylflow(&["check", dir.to_str().unwrap()]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(out.contains("bead     60 spheres, d = 0.003 m"), "{out}");
+    assert!(out.contains("60 spheres, 60 elements"), "{out}");
+    assert!(!out.contains("cylinders"), "{out}");
+    let log = run(&dir, &[]);
+    assert!(log.contains("frozen gas, 60 spheres"), "{log}");
+    // The end time as set in `run { endTime 0.01; }`.
+    assert!(log.contains("done at t = 0.01 s;"), "{log}");
+}
+
+/// Inputs that used to hang or be called valid: `check` refuses each at
+/// once, naming the file, the entry and what was expected.
+#[test]
+fn check_refuses_impossible_runs_at_once() {
+    let cases: [(&str, &str, &str, &str); 5] = [
+        // 100000 pellets of 7.07e-8 m3 in a 4.5e-5 m3 box: 157x the box.
+        ("number 60;", "number 100000;", "injection", "would fill"),
+        (
+            "min         (-0.015 -0.015 0.02);\n    max         (0.015 0.015 0.07);",
+            "min         (1 1 1);\n    max         (1.03 1.03 1.05);",
+            "injection",
+            "outside the mesh",
+        ),
+        ("deltaT 1e-4;", "deltaT 1e-300;", "run.deltaT", "steps"),
+        (
+            "deltaT 1e-4;",
+            "deltaT 1;",
+            "run.deltaT",
+            "deltaT <= endTime",
+        ),
+        (
+            "orientation random;",
+            "orientation vertcal;",
+            "injection.orientation",
+            "`vertcal`",
+        ),
+    ];
+    for (k, (from, to, entry, phrase)) in cases.iter().enumerate() {
+        let dir = case(&format!("frozen_refused_{k}"), |t| {
+            assert!(t.contains(from), "settling_box has no `{from}`");
+            t.replace(from, to)
+        });
+        let o = cylflow(&["check", dir.to_str().unwrap()]);
+        let out = text(&o);
+        assert!(!o.status.success(), "check accepted `{to}`:\n{out}");
+        assert!(
+            out.contains(&format!(
+                "{}: {entry}",
+                dir.join("constant/cylinderCloudProperties").display()
+            )),
+            "file and entry `{entry}` not named: {out}"
+        );
+        assert!(out.contains(phrase), "no `{phrase}` in: {out}");
+    }
+}
+
 #[test]
 fn run_writes_paraview_series_and_checkpoints() {
     let dir = case("frozen_output", |t| set_end(t, "0.02"));
@@ -96,7 +164,7 @@ fn restart_reproduces_the_uninterrupted_run_bit_for_bit() {
 
 #[test]
 fn bad_input_is_a_clear_error_not_a_panic() {
-    let cases: [(&str, &str, &str); 6] = [
+    let cases: [(&str, &str, &str); 7] = [
         ("seed        7;", "seed        7;\nsubSteps 0;", "subSteps"),
         (
             "seed        7;",
@@ -117,6 +185,8 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "outflow     error;\nbogus 1;",
             "bogus",
         ),
+        // A misspelt choice is an error, not the other choice.
+        ("outflow     error;", "outflow     recylce;", "outflow"),
     ];
     for (k, (from, to, entry)) in cases.iter().enumerate() {
         let dir = case(&format!("frozen_bad_{k}"), |t| t.replace(from, to));
@@ -130,4 +200,16 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         assert!(out.contains(entry), "entry `{entry}` not named: {out}");
         assert!(!out.contains("panicked"), "panic shown to the user: {out}");
     }
+    // `check` reads the same dictionary the same way: the misspelt
+    // `outflow` is no more valid there than for `run`.
+    let dir = case("frozen_bad_check", |t| {
+        t.replace("outflow     error;", "outflow     recylce;")
+    });
+    let o = cylflow(&["check", dir.to_str().unwrap()]);
+    let out = text(&o);
+    assert!(
+        !o.status.success(),
+        "check accepted `outflow recylce;`:\n{out}"
+    );
+    assert!(out.contains("outflow") && out.contains("recylce"), "{out}");
 }
