@@ -239,3 +239,57 @@ fn inner_boxes_are_inside_their_cells() {
         assert_eq!(non_empty, mesh.n_cells());
     }
 }
+
+/// A lattice aligned with the mesh (common: beads at multiples of the cell
+/// size) puts points exactly on faces, edges and vertices. Every such point
+/// of the closed domain is located, with and without a hint, in a cell whose
+/// bounding box holds it: on a blockMesh of 5 mm cells (the mesh the bug was
+/// reported on, where (0.01, 0.01, 0.017) was "outside the domain") and on
+/// the engine's own box mesh.
+#[test]
+fn points_on_faces_edges_and_vertices_are_located() {
+    let src = Path::new(EXAMPLES).join("incompressible/icoFoam/cavity/cavity");
+    let case = scratch_case(&src, "locate_on_faces");
+    std::fs::write(
+        case.join("system/blockMeshDict"),
+        r#"FoamFile { version 2.0; format ascii; class dictionary; object blockMeshDict; }
+convertToMeters 1;
+vertices
+(
+    (-0.02 -0.02 0) (0.02 -0.02 0) (0.02 0.02 0) (-0.02 0.02 0)
+    (-0.02 -0.02 0.1) (0.02 -0.02 0.1) (0.02 0.02 0.1) (-0.02 0.02 0.1)
+);
+blocks ( hex (0 1 2 3 4 5 6 7) (8 8 20) simpleGrading (1 1 1) );
+edges ();
+boundary ( walls { type wall; faces ((3 7 6 2) (0 4 7 3) (2 6 5 1) (1 5 4 0) (0 3 2 1) (4 5 6 7)); } );
+"#,
+    )
+    .unwrap();
+    run_foam("blockMesh", &case, &[]);
+    let block = Mesh::read_case(&case).unwrap();
+    let boxed = Mesh::box_mesh([8, 8, 20], [-0.02, -0.02, 0.0], [0.02, 0.02, 0.1]).unwrap();
+    for mesh in [&block, &boxed] {
+        // Half-cell pitch: every face centre, edge midpoint and vertex.
+        let mut points: Vec<Vec3> = Vec::new();
+        for i in 0..=16 {
+            for j in 0..=16 {
+                for k in 0..=40 {
+                    let f = |n: i32, lo: f64| lo + 0.0025 * n as f64;
+                    points.push(Vec3::new(f(i, -0.02), f(j, -0.02), f(k, 0.0)));
+                }
+            }
+        }
+        points.push(Vec3::new(0.01, 0.01, 0.017));
+        let mut hint = None;
+        for p in &points {
+            let c = mesh
+                .locate(p, None)
+                .unwrap_or_else(|| panic!("{p:?} of the closed domain not located"));
+            let b = mesh.cell_bbox(c).inflated(1e-12);
+            assert!(b.contains(p), "{p:?} given to cell {c} {b:?}");
+            // From the last point's cell (a walk first, then the grid).
+            assert!(mesh.locate(p, hint).is_some(), "{p:?} from hint {hint:?}");
+            hint = Some(c);
+        }
+    }
+}

@@ -30,6 +30,12 @@
 use super::{Aabb, Mesh};
 use crate::state::Vec3;
 
+/// The distance, as a fraction of the mesh's bounding-box diagonal, within
+/// which a point that no cell contains exactly is given to a cell whose
+/// faces it lies on: far above the rounding of the face-plane test (1e-16
+/// relative), far below any particle or cell size.
+pub const ON_FACE_TOLERANCE: f64 = 1e-10;
+
 /// Walk steps [`Mesh::locate`] tries before the grid.
 pub const LOCATE_WALK_STEPS: usize = 16;
 
@@ -314,16 +320,43 @@ impl Mesh {
         None
     }
 
-    /// The grid search alone: the lowest-index cell containing `p`.
+    /// The grid search alone: the lowest-index cell containing `p`, or,
+    /// when no cell passes the exact test, the lowest-index cell that `p`
+    /// lies in within [`ON_FACE_TOLERANCE`] of the domain size.
     pub fn locate_indexed(&self, p: &Vec3) -> Option<u32> {
         if !self.bbox.inflated(self.grid.eps).contains(p) {
             return None;
         }
-        self.grid.candidates(p).iter().copied().find(|&c| {
+        let candidates = self.grid.candidates(p);
+        let near = |c: u32| {
             self.cell_bbox[c as usize]
                 .inflated(self.grid.eps)
                 .contains(p)
-                && self.contains(c, p)
+        };
+        candidates
+            .iter()
+            .copied()
+            .find(|&c| near(c) && self.contains(c, p))
+            .or_else(|| {
+                // A point on an edge or vertex where several cells meet: the
+                // coplanar faces of different cells have different centres,
+                // so their d = (p - C_f) . S_f round differently and the
+                // exact test can leave such a point in no cell at all (a
+                // lattice aligned with the mesh puts every particle there).
+                let tol = ON_FACE_TOLERANCE * self.bbox.extent().norm();
+                candidates
+                    .iter()
+                    .copied()
+                    .find(|&c| near(c) && self.contains_within(c, p, tol))
+            })
+    }
+
+    /// The inside test with every face plane moved out by `tol` (m).
+    fn contains_within(&self, c: u32, p: &Vec3, tol: f64) -> bool {
+        self.cell_half_faces(c).iter().all(|h| {
+            let d = (p - h.centre).dot(&h.area);
+            let outward = if h.owned { d } else { -d };
+            outward <= tol * h.area.norm()
         })
     }
 
