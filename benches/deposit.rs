@@ -24,6 +24,7 @@ struct Case {
     u: Vec<f64>,
     k: Vec<f64>,
     eps: Vec<f64>,
+    nu: Vec<f64>,
     neighbours: CellNeighbours,
 }
 
@@ -73,6 +74,7 @@ fn case(n_elem: usize) -> Case {
         u: (0..3 * n_cells).map(|_| r()).collect(),
         k: vec![0.1; n_cells],
         eps: vec![1.0; n_cells],
+        nu: vec![1.5e-5; n_cells],
         neighbours: CellNeighbours::from_lists(&lists).unwrap(),
     }
 }
@@ -110,6 +112,7 @@ fn bench(c: &mut Criterion) {
                             u: &cs.u,
                             k: &cs.k,
                             epsilon: &cs.eps,
+                            nu: &cs.nu,
                             turbulent: true,
                         },
                         Some(&cs.neighbours),

@@ -108,6 +108,7 @@ struct Case {
     u: Vec<f64>,
     k: Vec<f64>,
     eps: Vec<f64>,
+    nu: Vec<f64>,
 }
 
 /// `drift`: mean gas velocity; `noise`: element-seen deviation from the cell
@@ -155,6 +156,7 @@ fn case(seed: u64, drift: Vec3, noise: f64) -> Case {
         u,
         k: vec![0.05; nc],
         eps: vec![0.8; nc],
+        nu: vec![1.5e-5; nc],
     }
 }
 
@@ -176,6 +178,7 @@ impl Case {
             u: &self.u,
             k: &self.k,
             epsilon: &self.eps,
+            nu: &self.nu,
             turbulent: true,
         }
     }
@@ -374,6 +377,7 @@ fn spreading_weights_and_uniform_fields() {
                 u: &u,
                 k: &kk,
                 epsilon: &kk,
+                nu: &kk,
                 turbulent: false,
             },
             Some(&nb),

@@ -17,6 +17,11 @@ struct Sources {
 /// One cell (V = 1e-6 m3, U = (1, 0, 0), k = 0.06, eps = 0.5, rho = 1.2)
 /// holding the given elements (beta, velocity, fluctuation seen).
 fn one_cell(elems: &[(f64, Vec3, Vec3)], turbulent: bool, k: f64) -> Sources {
+    one_cell_nu(elems, turbulent, k, 1.5e-5)
+}
+
+/// As [`one_cell`] with the gas viscosity nu (m2/s) of the cell.
+fn one_cell_nu(elems: &[(f64, Vec3, Vec3)], turbulent: bool, k: f64, nu: f64) -> Sources {
     let u = [1.0, 0.0, 0.0];
     let cell = vec![0u32; elems.len()];
     let vol = vec![1e-9; elems.len()];
@@ -48,6 +53,7 @@ fn one_cell(elems: &[(f64, Vec3, Vec3)], turbulent: bool, k: f64) -> Sources {
             u: &u,
             k: &[k],
             epsilon: &[0.5],
+            nu: &[nu],
             turbulent,
         },
         None,
@@ -142,5 +148,29 @@ fn no_sources_without_turbulence() {
         assert_eq!([s.k_su, s.k_sp, s.eps_su, s.eps_sp], [0.0; 4]);
         // The momentum exchange is unaffected.
         assert!(close(s.ksl, 20.0));
+    }
+}
+
+/// Where k/eps falls below the Kolmogorov time scale the source uses
+/// T = 6 sqrt(nu/eps) (Durbin 1991) with the cell's own viscosity, the one
+/// the solver exports: a gas 10x as viscous as air has a sqrt(10) longer
+/// Kolmogorov time and a sqrt(10) smaller epsilon source.
+#[test]
+fn kolmogorov_bound_uses_the_cells_viscosity() {
+    // The overtaking element above: S_k / rho = 3.5 m2/s3. k = 1e-3, eps = 0.5:
+    // k/eps = 2e-3 s; 6 sqrt(1.5e-5/0.5) = 3.29e-2 s and 6 sqrt(1.5e-4/0.5)
+    // = 0.104 s both exceed it, so T is the bound in both gases.
+    let e = [(2e-5, Vec3::new(2.0, 0.0, 0.0), Vec3::new(0.3, 0.0, 0.0))];
+    let sk = 4.2 / 1.2;
+    for nu in [1.5e-5, 1.5e-4] {
+        let s = one_cell_nu(&e, true, 1e-3, nu);
+        let t = 6.0 * (nu / 0.5_f64).sqrt();
+        assert!(close(s.k_su, sk), "kSu {}", s.k_su);
+        assert!(
+            close(s.eps_su, 1.87 * sk / t),
+            "nu {nu}: epsSu {} vs {}",
+            s.eps_su,
+            1.87 * sk / t
+        );
     }
 }

@@ -24,9 +24,6 @@ pub struct CouplingSettings {
     /// k-epsilon sources stay in the element's own cell, where its drag was
     /// evaluated against U_c, which is what keeps the momentum balance exact.
     pub spreading: Option<Spreading>,
-    /// Gas kinematic viscosity (m2/s), for the Kolmogorov bound of the
-    /// turbulence time scale in S_eps (see [`super::sources`]).
-    pub nu_gas: f64,
 }
 
 impl Default for CouplingSettings {
@@ -36,7 +33,6 @@ impl Default for CouplingSettings {
             rho_gas: 1.2,
             c_eps3: 1.87,
             spreading: None,
-            nu_gas: 1.5e-5,
         }
     }
 }
@@ -95,6 +91,10 @@ pub struct GasCells<'a> {
     pub k: &'a [f64],
     /// epsilon (m2/s3), n.
     pub epsilon: &'a [f64],
+    /// Laminar kinematic viscosity nu (m2/s), n: the solver's own (the
+    /// export's `nu` block), for the Kolmogorov bound of the time scale in
+    /// S_eps ([`super::sources`]).
+    pub nu: &'a [f64],
     /// Header flag bit 0: k and epsilon are meaningful.
     pub turbulent: bool,
 }
@@ -247,7 +247,7 @@ impl Deposit {
             gas.turbulent,
             self.settings.rho_gas,
             self.settings.c_eps3,
-            self.settings.nu_gas,
+            gas.nu,
             out.k_su,
             out.k_sp,
             out.eps_su,
@@ -265,7 +265,7 @@ impl Deposit {
 fn check_lengths(elems: &ElementData, gas: &GasCells, out: &CellFields) -> Result<()> {
     let ne = elems.cell.len();
     let n = gas.volume.len();
-    let checks: [(&str, usize, usize); 14] = [
+    let checks: [(&str, usize, usize); 15] = [
         ("element volume", elems.volume.len(), ne),
         ("element beta", elems.beta.len(), ne),
         ("element drag", elems.drag.len(), ne),
@@ -273,6 +273,7 @@ fn check_lengths(elems: &ElementData, gas: &GasCells, out: &CellFields) -> Resul
         ("gas U", gas.u.len(), 3 * n),
         ("gas k", gas.k.len(), n),
         ("gas epsilon", gas.epsilon.len(), n),
+        ("gas nu", gas.nu.len(), n),
         ("alpha", out.alpha.len(), n),
         ("Ksl", out.ksl.len(), n),
         ("Us", out.us.len(), 3 * n),

@@ -59,7 +59,7 @@ pub fn k_epsilon_sources(
     turbulent: bool,
     rho_gas: f64,
     c_eps3: f64,
-    nu: f64,
+    nu: &[f64],
     k_su: &mut [f64],
     k_sp: &mut [f64],
     eps_su: &mut [f64],
@@ -82,7 +82,7 @@ pub fn k_epsilon_sources(
             let eps = epsilon[c].max(0.0);
             // 1/T with T = max(k/eps, 6 sqrt(nu/eps)) (Durbin 1991).
             let inv_t = if eps > 0.0 {
-                (eps / k[c]).min(eps.sqrt() / (6.0 * nu.sqrt()))
+                (eps / k[c]).min(eps.sqrt() / (6.0 * nu[c].sqrt()))
             } else {
                 0.0
             };
