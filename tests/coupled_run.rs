@@ -628,6 +628,38 @@ fn decomposed_run_matches_serial() {
     assert_within("2 ranks vs serial, max relative difference", &diffs, 1e-8);
 }
 
+/// A `couplingProperties` that names only the transport runs as the full
+/// one: both sides take every missing entry (channel, directory, interval,
+/// timeout, alphaMin, rhoGas, cellVelocity) from the same defaults file,
+/// and the run's fields and particles are those of the case that writes
+/// the default values out (0 difference: the same arithmetic).
+#[test]
+fn missing_coupling_entries_take_the_shared_defaults() {
+    let full = column("coupled-full-props", "0.01", 10, true);
+    let minimal = column("coupled-minimal-props", "0.01", 10, true);
+    std::fs::write(
+        minimal.join("constant/couplingProperties"),
+        "FoamFile { version 2.0; format ascii; class dictionary; object couplingProperties; }\n\
+         transport shm;\n",
+    )
+    .expect("write couplingProperties");
+    run_coupled(&full, &[]);
+    run_coupled(&minimal, &[]);
+    let solver_log = std::fs::read_to_string(minimal.join("log.cylflowFoam")).unwrap();
+    assert!(
+        solver_log.contains("interval 1, timeout 60 s, alphaMin 0.")
+            && solver_log.contains("rhoGas 1.2, cellVelocity momentum"),
+        "{solver_log}"
+    );
+    let mut diffs = gas_differences(&full, &minimal, "0.01");
+    diffs.extend(cloud_differences(
+        &checkpoint(&full, "0.01"),
+        &checkpoint(&minimal, "0.01"),
+        "0.01",
+    ));
+    assert_within("minimal vs full couplingProperties", &diffs, 0.0);
+}
+
 // ---------------------------------------------------------------- restart
 
 /// Run A to t2 = 0.04 s; run B to t1 = 0.02 s, then with endTime t2 and

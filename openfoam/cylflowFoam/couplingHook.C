@@ -5,6 +5,7 @@
 #include "labelIOList.H"
 #include "zeroGradientFvPatchFields.H"
 #include "OSspecific.H"
+#include "IStringStream.H"
 
 #include <algorithm>
 #include <cerrno>
@@ -29,6 +30,11 @@ namespace
 {
 
 namespace ex = Foam::cylflowExchange;
+
+// The couplingProperties defaults, shared with the engine (couplingDefaults.H)
+const char* const couplingDefaultsText =
+#include "couplingDefaults.H"
+;
 using ex::put;
 using ex::get;
 using ex::putText;
@@ -172,14 +178,19 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
     const fvMesh& mesh
 )
 {
+    // Every entry of couplingProperties is optional: a missing one takes
+    // the value of couplingDefaults.H, which the engine reads too.
+    IStringStream defaultsStream(couplingDefaultsText);
+    const dictionary defaults(defaultsStream);
+
     settings s;
     s.transport = transportType::none;
-    s.channel = "cylflow";
-    s.directory = "coupling";
-    s.interval = 1;
-    s.timeout = 60;
-    s.alphaMin = 0;
-    s.rhoGas = 1;
+    s.channel = defaults.get<word>("channel");
+    s.directory = defaults.get<fileName>("directory");
+    s.interval = defaults.get<label>("interval");
+    s.timeout = defaults.get<scalar>("timeout");
+    s.alphaMin = defaults.get<scalar>("alphaMin");
+    s.rhoGas = defaults.get<scalar>("rhoGas");
     s.fluxVelocity = false;
 
     IOobject io
@@ -201,7 +212,10 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
 
     const IOdictionary dict(io);
 
-    const word transport(dict.get<word>("transport"));
+    const word transport
+    (
+        dict.getOrDefault<word>("transport", defaults.get<word>("transport"))
+    );
     if (transport == "none")
     {
         Info<< "couplingHook: transport none, running without particles"
@@ -211,12 +225,12 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
     else if (transport == "shm")
     {
         s.transport = transportType::shm;
-        s.channel = dict.get<word>("channel");
+        s.channel = dict.getOrDefault<word>("channel", s.channel);
     }
     else if (transport == "file")
     {
         s.transport = transportType::file;
-        s.directory = dict.get<fileName>("directory");
+        s.directory = dict.getOrDefault<fileName>("directory", s.directory);
         if (s.directory.empty() || s.directory.isAbsolute())
         {
             FatalIOErrorInFunction(dict)
@@ -253,7 +267,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
             << s.channel << "\"" << exit(FatalIOError);
     }
 
-    s.interval = dict.get<label>("interval");
+    s.interval = dict.getOrDefault<label>("interval", s.interval);
     if (s.interval < 1)
     {
         FatalIOErrorInFunction(dict)
@@ -261,7 +275,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
             << s.interval << exit(FatalIOError);
     }
 
-    s.timeout = dict.get<scalar>("timeout");
+    s.timeout = dict.getOrDefault<scalar>("timeout", s.timeout);
     if (!(s.timeout > 0))
     {
         FatalIOErrorInFunction(dict)
@@ -269,7 +283,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
             << exit(FatalIOError);
     }
 
-    s.alphaMin = dict.get<scalar>("alphaMin");
+    s.alphaMin = dict.getOrDefault<scalar>("alphaMin", s.alphaMin);
     if (!(s.alphaMin > 0 && s.alphaMin <= 1))
     {
         FatalIOErrorInFunction(dict)
@@ -277,7 +291,7 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
             << s.alphaMin << exit(FatalIOError);
     }
 
-    s.rhoGas = dict.get<scalar>("rhoGas");
+    s.rhoGas = dict.getOrDefault<scalar>("rhoGas", s.rhoGas);
     if (!(s.rhoGas > 0))
     {
         FatalIOErrorInFunction(dict)
@@ -287,7 +301,11 @@ Foam::couplingHook::settings Foam::couplingHook::readSettings
 
     const word cellVelocity
     (
-        dict.getOrDefault<word>("cellVelocity", "momentum")
+        dict.getOrDefault<word>
+        (
+            "cellVelocity",
+            defaults.get<word>("cellVelocity")
+        )
     );
     if (cellVelocity != "momentum" && cellVelocity != "flux")
     {

@@ -2,7 +2,10 @@
 //!
 //! Read through the project's OpenFOAM dictionary deserializer
 //! ([`crate::foam`]), so comments, the FoamFile header and
-//! `foamDictionary -set` edits are handled as everywhere else.
+//! `foamDictionary -set` edits are handled as everywhere else. Every entry
+//! is optional; the defaults are the dictionary in
+//! `openfoam/cylflowFoam/couplingDefaults.H`, which cylflowFoam compiles in
+//! too: one source for both sides.
 
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -26,7 +29,7 @@ pub struct CouplingSettings {
     pub transport: Transport,
     /// Shared-memory object name (without the leading `/`).
     pub channel: String,
-    /// File-mode directory, relative to the case unless absolute.
+    /// File-mode directory, relative to the case.
     pub directory: PathBuf,
     /// Fluid time steps per coupling step.
     pub interval: u32,
@@ -36,20 +39,43 @@ pub struct CouplingSettings {
     pub alpha_min: f64,
     /// Gas density (kg/m3).
     pub rho_gas: f64,
+    /// The solver's cell velocity (cylflowFoam's choice; checked here so
+    /// that `cylflow check` catches a misspelt one).
+    pub cell_velocity: CellVelocity,
+}
+
+/// `cellVelocity momentum | flux;` (the solver's coupled cell velocity).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum CellVelocity {
+    /// pisoFoam's momentum correction `HbyA - alpha rAU grad p`.
+    Momentum,
+    /// The least-squares fit of the face fluxes over alpha.
+    Flux,
+}
+
+/// The defaults file shared with cylflowFoam: a C++ raw string literal
+/// whose contents are an OpenFOAM dictionary.
+const DEFAULTS_H: &str = include_str!("../../openfoam/cylflowFoam/couplingDefaults.H");
+
+/// The dictionary text of [`DEFAULTS_H`] (between `R"cylflow(` and
+/// `)cylflow"`).
+fn defaults_text() -> &'static str {
+    let open = "R\"cylflow(";
+    let start = DEFAULTS_H.find(open).map_or(0, |i| i + open.len());
+    let end = DEFAULTS_H.rfind(")cylflow\"").unwrap_or(DEFAULTS_H.len());
+    &DEFAULTS_H[start..end.max(start)]
 }
 
 impl Default for CouplingSettings {
-    /// The values of the contract's example dictionary.
+    /// The values of `couplingDefaults.H`.
     fn default() -> Self {
-        CouplingSettings {
-            transport: Transport::Shm,
-            channel: "cylflow".into(),
-            directory: PathBuf::from("coupling"),
-            interval: 1,
-            timeout: Duration::from_secs(60),
-            alpha_min: 0.3,
-            rho_gas: 1.2,
-        }
+        let file = Path::new("openfoam/cylflowFoam/couplingDefaults.H");
+        // A compiled-in constant; `defaults_file_is_complete` tests that it
+        // parses and names every entry.
+        crate::foam::from_str::<Entries>(defaults_text(), file)
+            .and_then(|d| Self::from_entries(d, None, file))
+            .expect("couplingDefaults.H is a valid, complete couplingProperties")
     }
 }
 
@@ -75,7 +101,41 @@ impl CouplingSettings {
     /// reader, [`crate::foam`]); `file` names the file in error messages.
     pub fn parse(text: &str, file: &Path) -> Result<Self> {
         let d: Entries = crate::foam::from_str(text, file)?;
-        let mut s = CouplingSettings::default();
+        Self::from_entries(d, Some(Self::default()), file)
+    }
+
+    /// The settings of the entries `d` over `base` (every entry required
+    /// without a base: the defaults file itself).
+    fn from_entries(d: Entries, base: Option<Self>, file: &Path) -> Result<Self> {
+        let mut s = match base {
+            Some(b) => b,
+            None => {
+                let present = [
+                    ("transport", d.transport.is_some()),
+                    ("channel", d.channel.is_some()),
+                    ("directory", d.directory.is_some()),
+                    ("interval", d.interval.is_some()),
+                    ("timeout", d.timeout.is_some()),
+                    ("alphaMin", d.alpha_min.is_some()),
+                    ("rhoGas", d.rho_gas.is_some()),
+                    ("cellVelocity", d.cell_velocity.is_some()),
+                ];
+                if let Some((key, _)) = present.iter().find(|(_, p)| !p) {
+                    return Err(Error::input(file, *key, "missing entry"));
+                }
+                // Placeholders, each overwritten by its entry below.
+                CouplingSettings {
+                    transport: Transport::None,
+                    channel: String::new(),
+                    directory: PathBuf::new(),
+                    interval: 0,
+                    timeout: Duration::ZERO,
+                    alpha_min: 0.0,
+                    rho_gas: 0.0,
+                    cell_velocity: CellVelocity::Momentum,
+                }
+            }
+        };
         let bad = |key: &str, what: &str, found: &dyn std::fmt::Display| {
             Error::input(file, key, format!("{what}, found '{found}'"))
         };
@@ -94,8 +154,12 @@ impl CouplingSettings {
             s.channel = c;
         }
         if let Some(dir) = d.directory {
-            if dir.as_os_str().is_empty() {
-                return Err(bad("directory", "expected a non-empty directory", &""));
+            if dir.as_os_str().is_empty() || dir.is_absolute() {
+                return Err(bad(
+                    "directory",
+                    "expected a non-empty directory relative to the case",
+                    &dir.display(),
+                ));
             }
             s.directory = dir;
         }
@@ -123,6 +187,9 @@ impl CouplingSettings {
             }
             s.rho_gas = r;
         }
+        if let Some(v) = d.cell_velocity {
+            s.cell_velocity = v;
+        }
         Ok(s)
     }
 
@@ -149,10 +216,7 @@ struct Entries {
     timeout: Option<f64>,
     alpha_min: Option<f64>,
     rho_gas: Option<f64>,
-    /// The solver's own choice of cell velocity (`momentum` or `flux`,
-    /// checked by cylflowFoam); nothing for the engine to do.
-    #[allow(dead_code)]
-    cell_velocity: Option<String>,
+    cell_velocity: Option<CellVelocity>,
 }
 
 #[cfg(test)]
@@ -189,6 +253,32 @@ rhoGas        1.0;
         assert_eq!(s.alpha_min, 0.4);
         assert_eq!(s.rho_gas, 1.0);
         assert_eq!(s.timeout_text(), "2.5 s");
+    }
+
+    /// The shared defaults file parses, names every entry (the `None` base
+    /// requires each), and holds the contract's documented values.
+    #[test]
+    fn defaults_file_is_complete() {
+        let s = CouplingSettings::default();
+        assert_eq!(s.transport, Transport::Shm);
+        assert_eq!(s.channel, "cylflow");
+        assert_eq!(s.directory, PathBuf::from("coupling"));
+        assert_eq!(s.interval, 1);
+        assert_eq!(s.timeout, Duration::from_secs(60));
+        assert_eq!((s.alpha_min, s.rho_gas), (0.3, 1.2));
+        assert_eq!(s.cell_velocity, CellVelocity::Momentum);
+    }
+
+    #[test]
+    fn misspelt_cell_velocity_and_absolute_directory_are_errors() {
+        let e = CouplingSettings::parse("cellVelocity flx;", Path::new("cp"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("cellVelocity") && e.contains("flx"), "{e}");
+        let e = CouplingSettings::parse("directory \"/tmp/x\";", Path::new("cp"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("directory") && e.contains("relative"), "{e}");
     }
 
     #[test]
