@@ -1,6 +1,6 @@
 //! Coupled bed tests (issue #4): `cylflow run` with the real cylflowFoam on
 //! a 20 mm x 20 mm x 80 mm column (`tests/cases/bed_box`, 4 mm cells), checked
-//! against the bed laws of `shared/physics.md`:
+//! against the textbook bed laws:
 //!
 //! - packed bed below minimum fluidization: Ergun (1952),
 //!   `dp/L = 150 mu U (1-eps)^2 / (eps^3 (Phi d_v)^2) + 1.75 rho U^2 (1-eps) / (eps^3 Phi d_v)`.
