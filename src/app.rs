@@ -175,7 +175,11 @@ fn frozen_gas(
                 .clone()
                 .ok_or_else(|| Error::input(&file, "gas.time", "type time needs `time <name>;`"))?;
             Ok(GasSource::Cells(crate::gas::read_time_directory(
-                case, &t, m, gp,
+                case,
+                &t,
+                m,
+                gp,
+                props.gravity(),
             )?))
         }
         other => Err(Error::input(

@@ -265,12 +265,14 @@ impl crate::physics::GasAt for CellGas<'_> {
 }
 
 /// Reads frozen gas fields U, p (for its gradient), k and epsilon from an
-/// OpenFOAM time directory of the case. Missing k/epsilon mean laminar (0).
+/// OpenFOAM time directory of the case. U and p are required; missing
+/// k/epsilon mean laminar (0).
 pub fn read_time_directory(
     case: &Path,
     time: &str,
     mesh: &Mesh,
     props: GasProperties,
+    gravity: Vec3,
 ) -> Result<CellFields> {
     let dir = case.join(time);
     if !dir.is_dir() {
@@ -290,7 +292,9 @@ pub fn read_time_directory(
             Ok(vec![0.0; n])
         }
     };
-    let p = opt_scalar("p")?;
+    // p is required: without it the particles would feel no pressure
+    // gradient at all, not even the hydrostatic one (no buoyancy).
+    let p = crate::foam::read_vol_field_scalar(dir.join("p"), n)?;
     let k = opt_scalar("k")?;
     let epsilon = opt_scalar("epsilon")?;
     let mut f = CellFields::uniform(n, Vec3::zeros(), Vec3::zeros(), 0.0, 0.0, props.nu);
@@ -299,7 +303,10 @@ pub fn read_time_directory(
     }
     f.k = k;
     f.epsilon = epsilon;
-    // Kinematic p -> physical gradient by least squares (as update_gradients).
+    // Kinematic p -> physical gradient by least squares (as update_gradients),
+    // with the hydrostatic part added back exactly as for the solver's
+    // exports (`load_export`): cylflowFoam's p, like pisoFoam's, carries no
+    // gravity, so grad p = rho (grad p_kinematic + g).
     let centres = mesh.cell_centres();
     for c in 0..n {
         let mut a = Matrix3::zeros();
@@ -309,7 +316,7 @@ pub fn read_time_directory(
             a += d * d.transpose();
             b += (p[nb as usize] - p[c]) * d;
         }
-        f.grad_p[c] = props.rho * (least_squares_inverse(&a) * b);
+        f.grad_p[c] = props.rho * (least_squares_inverse(&a) * b + gravity);
     }
     f.update_gradients(mesh);
     Ok(f)
