@@ -245,3 +245,19 @@ fn missing_dictionary_file() {
         "{msg}"
     );
 }
+
+/// Nesting 100,000 deep (a generated file gone wrong) is an error naming
+/// the depth, not a stack overflow that aborts the process; the limit sits
+/// far above real case files (under ten levels) and far below the stack.
+#[test]
+fn deep_nesting_is_an_error_not_a_stack_overflow() {
+    let n = 100_000;
+    let dicts = format!("{GOOD}plates {}1;{}\n", "{ a ".repeat(n), " }".repeat(n));
+    let lists = format!("{GOOD}plates {}1{};\n", "( ".repeat(n), " )".repeat(n));
+    for text in [dicts, lists] {
+        let err = foam::from_str::<Props>(&text, FILE).expect_err("parsed");
+        let msg = err.to_string();
+        assert!(msg.contains("nested deeper than 200 levels"), "{msg}");
+        assert!(msg.contains(FILE), "{msg}");
+    }
+}

@@ -15,6 +15,10 @@ const MAX_UNIFORM: usize = 10_000_000;
 const LEXER_ENTRIES: [&str; 5] = ["string", "comment", "macro", "verbatim", "token"];
 /// Deepest `#include` nesting (guards include cycles).
 const MAX_INCLUDE_DEPTH: usize = 16;
+/// Dictionaries and lists nested deeper than this are refused: real case
+/// files nest fewer than ten levels, and the recursive parser must stop
+/// long before the main thread's stack does.
+const MAX_NESTING: usize = 200;
 
 /// What the FoamFile header says about the binary layout.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -126,6 +130,8 @@ pub(crate) struct Parser {
     /// Keys of the entries being parsed (for error messages).
     keys: Vec<String>,
     include_depth: usize,
+    /// Dictionaries and lists open around the current token.
+    nesting: usize,
     file: Arc<PathBuf>,
 }
 
@@ -136,6 +142,7 @@ impl Parser {
             scopes: Vec::new(),
             keys: Vec::new(),
             include_depth: 0,
+            nesting: 0,
             file: Arc::new(file.to_path_buf()),
         }
     }
@@ -441,7 +448,28 @@ impl Parser {
         })
     }
 
+    /// Enters one more dictionary or list level (error beyond
+    /// [`MAX_NESTING`]); the caller leaves it with `self.nesting -= 1`.
+    fn enter(&mut self, lx: &Lexer, line: u32) -> Result<()> {
+        if self.nesting >= MAX_NESTING {
+            return Err(self.err(
+                lx,
+                line,
+                format!("dictionaries or lists nested deeper than {MAX_NESTING} levels"),
+            ));
+        }
+        self.nesting += 1;
+        Ok(())
+    }
+
     fn parse_sub_dict(&mut self, lx: &mut Lexer, open: u32) -> Result<(Dict, u32)> {
+        self.enter(lx, open)?;
+        let r = self.parse_sub_dict_inner(lx, open);
+        self.nesting -= 1;
+        r
+    }
+
+    fn parse_sub_dict_inner(&mut self, lx: &mut Lexer, open: u32) -> Result<(Dict, u32)> {
         self.scopes.push(Dict {
             line: open,
             ..Dict::default()
@@ -554,6 +582,18 @@ impl Parser {
 
     /// Items until `)` (the `(` is consumed); checks a declared count.
     fn parse_list(&mut self, lx: &mut Lexer, open: u32, count: Option<usize>) -> Result<Value> {
+        self.enter(lx, open)?;
+        let r = self.parse_list_inner(lx, open, count);
+        self.nesting -= 1;
+        r
+    }
+
+    fn parse_list_inner(
+        &mut self,
+        lx: &mut Lexer,
+        open: u32,
+        count: Option<usize>,
+    ) -> Result<Value> {
         let mut items = Vec::with_capacity(count.unwrap_or(0).min(1 << 20));
         let mut last_word: Option<String> = None;
         loop {
