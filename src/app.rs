@@ -609,6 +609,21 @@ pub fn check(case: &Path) -> Result<()> {
         }
         None => println!("mesh        none (unbounded analytic gas)"),
     }
+    if coupled != "none" {
+        // What a coupled run reads besides the cloud: the coupling settings
+        // (transport_of read them), the solver's time control, and the mesh
+        // that both sides must share.
+        let control = crate::coupled::ControlDict::read(case)?;
+        if engine.mesh.is_none() {
+            return Err(crate::coupled::no_mesh_error(case, &coupled));
+        }
+        println!(
+            "control     deltaT {} s to endTime {} s ({} fluid steps)",
+            display_time(control.delta_t),
+            display_time(control.end_time),
+            (control.end_time / control.delta_t).round()
+        );
+    }
     println!(
         "gas         rho = {} kg/m3, nu = {} m2/s, transport {coupled}",
         gp.rho, gp.nu

@@ -31,19 +31,35 @@ pub fn transport_of(case: &Path) -> Result<String> {
     .into())
 }
 
+/// A coupled case without a mesh (a missing or partial constant/polyMesh):
+/// the engine would otherwise take it for an unbounded analytic gas.
+pub(crate) fn no_mesh_error(case: &Path, transport: &str) -> Error {
+    Error::input(
+        case.join("constant").join("polyMesh"),
+        "faces",
+        format!(
+            "transport {transport} couples to cylflowFoam on the case's mesh; expected \
+             constant/polyMesh with points, faces, owner, neighbour and boundary (run blockMesh)"
+        ),
+    )
+}
+
 /// The entries of `system/controlDict` that decide when fields are written
 /// (the rest of the file is the solver's).
 #[derive(Clone, Debug)]
-struct ControlDict {
+pub(crate) struct ControlDict {
     start_from: String,
     write_control: String,
     write_interval: f64,
     time_precision: usize,
-    delta_t: f64,
+    pub(crate) delta_t: f64,
+    pub(crate) end_time: f64,
 }
 
 impl ControlDict {
-    fn read(case: &Path) -> Result<Self> {
+    /// Reads and checks the entries the coupled run depends on (`cylflow
+    /// check` reads it too, so a broken controlDict is found before a run).
+    pub(crate) fn read(case: &Path) -> Result<Self> {
         let path = case.join("system").join("controlDict");
         let d = crate::foam::parse_file(&path)?;
         let opt = |key: &str, default: &str| -> Result<String> {
@@ -61,7 +77,31 @@ impl ControlDict {
                 None => 6,
             },
             delta_t: d.get_as("deltaT")?,
+            end_time: d.get_as("endTime")?,
         };
+        if !["firstTime", "startTime", "latestTime"].contains(&c.start_from.as_str()) {
+            return Err(Error::input(
+                &path,
+                "startFrom",
+                format!(
+                    "expected firstTime, startTime or latestTime, found `{}`",
+                    c.start_from
+                ),
+            ));
+        }
+        for (key, v) in [
+            ("deltaT", c.delta_t),
+            ("endTime", c.end_time),
+            ("writeInterval", c.write_interval),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::input(
+                    &path,
+                    key,
+                    format!("expected a positive number, found {v}"),
+                ));
+            }
+        }
         if !["timeStep", "runTime", "adjustableRunTime"].contains(&c.write_control.as_str()) {
             return Err(Error::input(
                 &path,
@@ -107,6 +147,9 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         ..Default::default()
     };
     let (mut engine, props) = build_engine(case, Some(coupling), restart.as_deref())?;
+    if engine.mesh.is_none() {
+        return Err(no_mesh_error(case, transport_of(case)?.as_str()));
+    }
     engine.gas_props.rho = settings.rho_gas;
 
     let mut solver = if opts.attach {

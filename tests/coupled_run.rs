@@ -660,6 +660,80 @@ fn missing_coupling_entries_take_the_shared_defaults() {
     assert_within("minimal vs full couplingProperties", &diffs, 0.0);
 }
 
+/// `cylflow check` on a coupled case reads what the run will read: the
+/// solver's controlDict, the couplingProperties (the engine's defaults file
+/// and enums) and the mesh both sides share. Each broken input is an error
+/// naming its file and entry, before any process is started.
+#[test]
+fn check_reads_the_coupled_inputs() {
+    let good = column("coupled-check-good", "0.01", 10, true);
+    let out = cylflow(&good, &["check", good.to_str().unwrap()])
+        .output()
+        .expect("start cylflow");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("control     deltaT 0.001 s to endTime 0.01 s (10 fluid steps)"),
+        "{text}"
+    );
+    let cases: [(&str, &str, &str, &str); 4] = [
+        (
+            "system/controlDict",
+            "startFrom",
+            "lastTime",
+            "system/controlDict: startFrom",
+        ),
+        (
+            "system/controlDict",
+            "deltaT",
+            "-1",
+            "system/controlDict: deltaT",
+        ),
+        (
+            "constant/couplingProperties",
+            "cellVelocity",
+            "flx",
+            "constant/couplingProperties: cellVelocity",
+        ),
+        (
+            "constant/polyMesh/faces",
+            "",
+            "",
+            "constant/polyMesh: faces",
+        ),
+    ];
+    for (k, (file, key, value, named)) in cases.iter().enumerate() {
+        let case = scratch_case(&good, &format!("coupled-check-bad-{k}"));
+        let path = case.join(file);
+        if key.is_empty() {
+            std::fs::remove_file(&path).unwrap();
+        } else {
+            let text = std::fs::read_to_string(&path).unwrap();
+            let mut edited: Vec<String> = text
+                .lines()
+                .filter(|l| !l.trim_start().starts_with(&format!("{key} ")))
+                .map(String::from)
+                .collect();
+            edited.push(format!("{key} {value};"));
+            std::fs::write(&path, edited.join("\n")).unwrap();
+        }
+        let out = cylflow(&case, &["check", case.to_str().unwrap()])
+            .output()
+            .expect("start cylflow");
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            !out.status.success(),
+            "check accepted {file} {key} {value}:\n{text}"
+        );
+        assert!(text.contains(named), "`{named}` not named:\n{text}");
+        assert!(!text.contains("panicked"), "{text}");
+    }
+}
+
 // ---------------------------------------------------------------- restart
 
 /// Run A to t2 = 0.04 s; run B to t1 = 0.02 s, then with endTime t2 and
