@@ -16,7 +16,11 @@ fn field(class: &str, object: &str, dims: &str, values: &[String]) -> String {
     let mut s = format!(
         "FoamFile {{ version 2.0; format ascii; class {class}; object {object}; }}\n\
          dimensions {dims};\ninternalField nonuniform List<{}> {}\n(\n",
-        if class == "volScalarField" { "scalar" } else { "vector" },
+        if class == "volScalarField" {
+            "scalar"
+        } else {
+            "vector"
+        },
         values.len()
     );
     for v in values {
@@ -37,10 +41,18 @@ fn case_with_time(name: &str, with_p: bool) -> (std::path::PathBuf, Mesh) {
     std::fs::create_dir_all(&t).unwrap();
     let c = mesh.cell_centres();
     let u: Vec<String> = c.iter().map(|_| "(0.1 0 0)".to_string()).collect();
-    std::fs::write(t.join("U"), field("volVectorField", "U", "[0 1 -1 0 0]", &u)).unwrap();
+    std::fs::write(
+        t.join("U"),
+        field("volVectorField", "U", "[0 1 -1 0 0]", &u),
+    )
+    .unwrap();
     if with_p {
         let p: Vec<String> = c.iter().map(|x| format!("{:.17e}", 2.0 * x.z)).collect();
-        std::fs::write(t.join("p"), field("volScalarField", "p", "[0 2 -2 0 0]", &p)).unwrap();
+        std::fs::write(
+            t.join("p"),
+            field("volScalarField", "p", "[0 2 -2 0 0]", &p),
+        )
+        .unwrap();
     }
     (dir, mesh)
 }
@@ -54,7 +66,10 @@ fn case_with_time(name: &str, with_p: bool) -> (std::path::PathBuf, Mesh) {
 fn frozen_pressure_gradient_includes_the_hydrostatic_part() {
     let (dir, mesh) = case_with_time("gas_time_hydrostatic", true);
     let g = Vec3::new(0.0, 0.0, -9.81);
-    let gp = GasProperties { rho: 1.2, nu: 1.5e-5 };
+    let gp = GasProperties {
+        rho: 1.2,
+        nu: 1.5e-5,
+    };
     let f = read_time_directory(&dir, "0.5", &mesh, gp, g).unwrap();
     let want = 1.2 * (Vec3::new(0.0, 0.0, 2.0) + g);
     for (c, gp) in f.grad_p.iter().enumerate() {
@@ -71,7 +86,10 @@ fn frozen_pressure_gradient_includes_the_hydrostatic_part() {
 #[test]
 fn frozen_gas_without_p_is_an_error_naming_the_file() {
     let (dir, mesh) = case_with_time("gas_time_no_p", false);
-    let gp = GasProperties { rho: 1.2, nu: 1.5e-5 };
+    let gp = GasProperties {
+        rho: 1.2,
+        nu: 1.5e-5,
+    };
     let e = read_time_directory(&dir, "0.5", &mesh, gp, Vec3::new(0.0, 0.0, -9.81))
         .unwrap_err()
         .to_string();
