@@ -28,6 +28,10 @@ THREADS=${CYLFLOW_THREADS:-2}
 (cd "$ROOT" && cargo build --release --quiet --bin cylflow)
 CYLFLOW="$ROOT/target/release/cylflow"
 
+# The solver's environment as the engine would give it (glibc malloc
+# settings that keep OpenFOAM's per-step temporaries from faulting in again).
+eval "$("$CYLFLOW" solver-env)"
+
 # One channel per job, so that jobs sharing a node do not meet.
 export CYLFLOW_CHANNEL="cylflow-${SLURM_JOB_ID:-$$}"
 

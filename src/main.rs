@@ -48,6 +48,10 @@ enum Command {
         /// The OpenFOAM case directory.
         case: PathBuf,
     },
+    /// Print the environment the engine gives the gas solver it starts, as
+    /// shell exports, for batch jobs that start cylflowFoam themselves
+    /// (`eval "$(cylflow solver-env)"`).
+    SolverEnv,
     /// Statistics of fluidized-bed runs side by side (cylflow, MPPICFoam,
     /// DPMFoam): dp over the weight, its fluctuation and frequency, the mean
     /// particle height, run time per simulated second; writes
@@ -95,6 +99,10 @@ fn main() -> ExitCode {
             },
         ),
         Command::Check { case } => cylflow::app::check(&case),
+        Command::SolverEnv => {
+            print!("{}", cylflow::solver_process::solver_env_script());
+            Ok(())
+        }
         Command::BedReport {
             runs,
             weight,

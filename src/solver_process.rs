@@ -38,6 +38,30 @@ pub fn decomposed_ranks(case: &Path) -> usize {
     n
 }
 
+/// glibc malloc settings for the solver (unless the user's environment sets
+/// them): OpenFOAM allocates and frees its temporary fields every step, and
+/// with glibc's defaults each free at the top of the heap gives the pages
+/// back (`brk`) only for the next step to fault them in again. On the
+/// Goldschmidt bed (675 cells) that churn was 40 % of the gas step (4.9 ->
+/// 2.9 ms per step with these settings); the fields written are bit for bit
+/// the same (it changes where memory comes from, not the arithmetic). The
+/// cost is up to 64 MB of heap kept per process.
+pub const SOLVER_MALLOC_ENV: [(&str, &str); 2] = [
+    ("MALLOC_TOP_PAD_", "67108864"),
+    ("MALLOC_TRIM_THRESHOLD_", "67108864"),
+];
+
+/// The shell lines that give a solver started outside the engine (a batch
+/// job's `srun cylflowFoam`) the same environment: `eval "$(cylflow
+/// solver-env)"`. A variable the environment already sets is kept.
+pub fn solver_env_script() -> String {
+    let mut s = String::new();
+    for (name, value) in SOLVER_MALLOC_ENV {
+        s.push_str(&format!("export {name}=${{{name}:-{value}}}\n"));
+    }
+    s
+}
+
 impl SolverProcess {
     /// Starts the solver in `case` with the coupling channel `channel`.
     pub fn start(case: &Path, channel: &str, ranks: usize) -> Result<Self> {
@@ -49,9 +73,12 @@ impl SolverProcess {
         let description;
         if ranks > 1 {
             cmd = Command::new("mpirun");
-            cmd.args(["-np", &ranks.to_string(), "--oversubscribe"])
-                .arg(&solver)
-                .arg("-parallel");
+            cmd.args(["-np", &ranks.to_string(), "--oversubscribe"]);
+            // Open MPI forwards these to ranks on other nodes only when named.
+            for (name, _) in SOLVER_MALLOC_ENV {
+                cmd.args(["-x", name]);
+            }
+            cmd.arg(&solver).arg("-parallel");
             description = format!("mpirun -np {ranks} {} -parallel", solver.display());
         } else {
             cmd = Command::new(&solver);
@@ -68,6 +95,11 @@ impl SolverProcess {
         if std::env::var_os("WM_PROJECT_DIR").is_none() {
             // Debian's OpenFOAM finds its etc files only through this.
             cmd.env("WM_PROJECT_DIR", "/usr/share/openfoam");
+        }
+        for (name, value) in SOLVER_MALLOC_ENV {
+            if std::env::var_os(name).is_none() {
+                cmd.env(name, value);
+            }
         }
         cmd.env("CYLFLOW_CHANNEL", channel)
             .env("OMPI_ALLOW_RUN_AS_ROOT", "1")
