@@ -261,3 +261,23 @@ fn deep_nesting_is_an_error_not_a_stack_overflow() {
         assert!(msg.contains(FILE), "{msg}");
     }
 }
+
+/// Files as other editors save them: with a UTF-8 byte-order mark, with
+/// Windows (CR LF) or old Mac (CR) line endings. All read as the plain file,
+/// comments end at the line's end, and errors give the right line.
+#[test]
+fn byte_order_mark_and_line_endings_are_read() {
+    let commented = format!("// a case\n{GOOD}");
+    for text in [
+        format!("\u{feff}{commented}"),
+        commented.replace('\n', "\r\n"),
+        commented.replace('\n', "\r"),
+    ] {
+        let p: Props = foam::from_str(&text, FILE).unwrap_or_else(|e| panic!("{e}: {text:?}"));
+        assert_eq!(p.classes.stalk.length, 0.02);
+        // `nSteps` is on line 12 (after the comment) in every convention.
+        let bad = text.replace("nSteps 10;", "nSteps ten;");
+        let msg = foam::from_str::<Props>(&bad, FILE).unwrap_err().to_string();
+        assert!(msg.contains("line 12"), "{msg}");
+    }
+}

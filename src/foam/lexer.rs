@@ -65,9 +65,15 @@ fn ends_word(c: u8) -> bool {
 
 impl<'a> Lexer<'a> {
     pub(crate) fn new(src: &'a [u8], path: &'a Path) -> Self {
+        // A UTF-8 byte-order mark (editors on Windows write one) is not text.
+        let bom = if src.starts_with(&[0xef, 0xbb, 0xbf]) {
+            3
+        } else {
+            0
+        };
         Lexer {
             src,
-            pos: 0,
+            pos: bom,
             line: 1,
             peeked: None,
             path,
@@ -86,16 +92,27 @@ impl<'a> Lexer<'a> {
         Error::input(self.path, entry, format!("{msg} (line {line})"))
     }
 
+    /// Does a line end at `pos`: `\n`, or a `\r` not followed by `\n` (the
+    /// old Mac line ending; `\r\n` counts once, at its `\n`)?
+    fn line_ends_at(&self, pos: usize) -> bool {
+        match self.src[pos] {
+            b'\n' => true,
+            b'\r' => self.src.get(pos + 1) != Some(&b'\n'),
+            _ => false,
+        }
+    }
+
     fn skip_space(&mut self) -> Result<()> {
         loop {
             while self.pos < self.src.len() && is_space(self.src[self.pos]) {
-                if self.src[self.pos] == b'\n' {
+                if self.line_ends_at(self.pos) {
                     self.line += 1;
                 }
                 self.pos += 1;
             }
             if self.src[self.pos..].starts_with(b"//") {
-                while self.pos < self.src.len() && self.src[self.pos] != b'\n' {
+                // To the end of the line, whichever convention ends it.
+                while self.pos < self.src.len() && !matches!(self.src[self.pos], b'\n' | b'\r') {
                     self.pos += 1;
                 }
             } else if self.src[self.pos..].starts_with(b"/*") {
@@ -109,7 +126,7 @@ impl<'a> Lexer<'a> {
                         self.pos += 2;
                         break;
                     }
-                    if self.src[self.pos] == b'\n' {
+                    if self.line_ends_at(self.pos) {
                         self.line += 1;
                     }
                     self.pos += 1;
