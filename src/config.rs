@@ -207,6 +207,20 @@ fn default_shape() -> String {
 }
 
 impl ClassDict {
+    /// The engine's class of this entry, named `name`.
+    pub fn particle_class(&self, name: &str) -> ParticleClass {
+        ParticleClass {
+            name: name.to_string(),
+            length: self.length(),
+            diameter: self.diameter,
+            density: self.density,
+            n_elements: self.elements(),
+        }
+    }
+    /// The number of particles of `total_mass` (kg), to the nearest.
+    pub fn number_for_mass(&self, total_mass: f64) -> usize {
+        (total_mass / self.particle_class("").mass()).round() as usize
+    }
     pub fn is_sphere(&self) -> bool {
         self.shape == "sphere"
     }
@@ -370,16 +384,28 @@ impl CloudProperties {
                     );
                 }
             }
-            let length = if c.is_sphere() { 1.0 } else { c.length() };
-            for (key, v) in [
-                ("length", length),
-                ("diameter", c.diameter),
-                ("density", c.density),
+            let length = if c.is_sphere() { 1e-3 } else { c.length() };
+            // Positive, and within what a particle of a gas-solid flow can
+            // be: far outside, the products of the force and mass terms
+            // overflow or underflow (a 1e-300 m diameter, a 1e308 kg/m3
+            // density) and the run fails steps later with inf or NaN.
+            for (key, v, lo, hi, unit) in [
+                ("length", length, 1e-7, 10.0, "m"),
+                ("diameter", c.diameter, 1e-7, 10.0, "m"),
+                // Up to 1e12: far beyond any material, so that a bed can be
+                // held in place by a huge density (the packed-bed tests).
+                ("density", c.density, 1e-3, 1e12, "kg/m3"),
             ] {
                 if !(v.is_finite() && v > 0.0) {
                     return bad(
                         format!("classes.{name}.{key}"),
                         &format!("expected a positive number, found {v}"),
+                    );
+                }
+                if !(lo..=hi).contains(&v) {
+                    return bad(
+                        format!("classes.{name}.{key}"),
+                        &format!("expected {lo:e} to {hi:e} {unit}, found {v:e}"),
                     );
                 }
             }
@@ -402,6 +428,20 @@ impl CloudProperties {
                     format!("classes.{name}.totalMass"),
                     "expected a positive mass (kg)",
                 );
+            }
+            if let Some(m) = c.total_mass
+                && m.is_finite()
+            {
+                let one = c.particle_class(name).mass();
+                if c.number_for_mass(m) == 0 {
+                    return bad(
+                        format!("classes.{name}.totalMass"),
+                        &format!(
+                            "{m:e} kg is less than half of one particle ({one:.3e} kg): \
+                             the class would have no particle; expected at least {one:.3e} kg"
+                        ),
+                    );
+                }
             }
         }
         match self.injection.kind.as_str() {
@@ -441,6 +481,49 @@ impl CloudProperties {
             );
         }
         self.solids_stress.model(path)?;
+        if let Some(g) = &self.gas {
+            for (key, v, unit) in [("rho", g.rho, "kg/m3"), ("nu", g.nu, "m2/s")] {
+                if !(v.is_finite() && v > 0.0) {
+                    return bad(
+                        format!("gas.{key}"),
+                        &format!("expected a positive {unit}, found {v}"),
+                    );
+                }
+            }
+            let vectors = [("U", g.u), ("gradP", g.grad_p)];
+            for (key, v) in vectors {
+                if let Some(v) = v
+                    && !v.iter().all(|x| x.is_finite() && x.abs() < 1e6)
+                {
+                    return bad(
+                        format!("gas.{key}"),
+                        &format!("expected finite components below 1e6, found {v:?}"),
+                    );
+                }
+            }
+            for (key, v) in [
+                ("k", g.k),
+                ("epsilon", g.epsilon),
+                ("shearRate", g.shear_rate),
+            ] {
+                if let Some(v) = v
+                    && !(v.is_finite() && v >= 0.0)
+                {
+                    return bad(
+                        format!("gas.{key}"),
+                        &format!("expected a finite number >= 0, found {v}"),
+                    );
+                }
+            }
+        }
+        if let Some(v) = self.injection.velocity
+            && !v.iter().all(|x| x.is_finite() && x.abs() < 1e4)
+        {
+            return bad(
+                "injection.velocity".into(),
+                &format!("expected finite components below 1e4 m/s, found {v:?}"),
+            );
+        }
         if let Some(r) = &self.run {
             for (key, v) in [
                 ("endTime", r.end_time),
@@ -490,16 +573,10 @@ impl CloudProperties {
         self.classes
             .iter()
             .map(|(name, c)| {
-                let class = ParticleClass {
-                    name: name.clone(),
-                    length: c.length(),
-                    diameter: c.diameter,
-                    density: c.density,
-                    n_elements: c.elements(),
-                };
+                let class = c.particle_class(name);
                 let n = match (c.number, c.total_mass) {
                     (Some(n), _) => n,
-                    (None, Some(m)) => (m / class.mass()).round() as usize,
+                    (None, Some(m)) => c.number_for_mass(m),
                     (None, None) => 0,
                 };
                 (class, n)

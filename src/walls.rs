@@ -87,14 +87,14 @@ impl WallSettings {
         if !(0.0..=1.0).contains(&self.restitution) {
             return Err(Error::input(
                 file,
-                "restitution",
+                "walls.restitution",
                 format!("{} is not in [0, 1]", self.restitution),
             ));
         }
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
             return Err(Error::input(
                 file,
-                "friction",
+                "walls.friction",
                 format!("{} is not a finite number >= 0", self.friction),
             ));
         }

@@ -86,7 +86,40 @@ fn beads_are_called_spheres_and_times_print_as_set() {
 /// once, naming the file, the entry and what was expected.
 #[test]
 fn check_refuses_impossible_runs_at_once() {
-    let cases: [(&str, &str, &str, &str); 5] = [
+    let cases: [(&str, &str, &str, &str); 12] = [
+        // One pellet is 5.65e-5 kg: 1e-9 kg rounds to none.
+        (
+            "number 60;",
+            "totalMass 1e-9;",
+            "classes.pellet.totalMass",
+            "no particle",
+        ),
+        ("nu 1.5e-5;", "nu -1;", "gas.nu", "positive"),
+        ("rho 1.2;", "rho 0;", "gas.rho", "positive"),
+        (
+            "diameter 0.003;",
+            "diameter 1e-300;",
+            "classes.pellet.diameter",
+            "1e-7 to 1e1 m",
+        ),
+        (
+            "density 800;",
+            "density 1e308;",
+            "classes.pellet.density",
+            "kg/m3",
+        ),
+        (
+            "velocity    (0 0 0);",
+            "velocity    (1e308 0 0);",
+            "injection.velocity",
+            "finite",
+        ),
+        (
+            "walls { restitution 0.8;",
+            "walls { restitution 1.5;",
+            "walls.restitution",
+            "not in [0, 1]",
+        ),
         // 100000 pellets of 7.07e-8 m3 in a 4.5e-5 m3 box: 157x the box.
         ("number 60;", "number 100000;", "injection", "would fill"),
         (

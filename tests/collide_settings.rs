@@ -16,7 +16,7 @@ fn entry_of(e: Error) -> (String, String) {
 
 #[test]
 fn bad_settings_name_the_entry() {
-    let file = Path::new("constant/collisionProperties");
+    let file = Path::new("constant/cylinderCloudProperties");
     assert!(CollisionSettings::default().validate(file).is_ok());
     let cases = [
         (
@@ -24,35 +24,35 @@ fn bad_settings_name_the_entry() {
                 restitution: 1.2,
                 ..Default::default()
             },
-            "restitution",
+            "collisions.restitution",
         ),
         (
             CollisionSettings {
                 friction: -0.1,
                 ..Default::default()
             },
-            "friction",
+            "collisions.friction",
         ),
         (
             CollisionSettings {
                 weight: 0.0,
                 ..Default::default()
             },
-            "weight",
+            "collisions.weight",
         ),
         (
             CollisionSettings {
                 max_probability: 1.5,
                 ..Default::default()
             },
-            "maxProbability",
+            "collisions.maxProbability",
         ),
         (
             CollisionSettings {
                 cells: CollisionCells::Grid { spacing: -1.0 },
                 ..Default::default()
             },
-            "cells",
+            "collisions.cells",
         ),
     ];
     for (s, entry) in cases {
@@ -64,7 +64,11 @@ fn bad_settings_name_the_entry() {
         restitution: -0.5,
         friction: 0.3,
     };
-    assert_eq!(entry_of(w.validate(file).unwrap_err()).0, "restitution");
+    // The same key in the walls block: the entry says which.
+    assert_eq!(
+        entry_of(w.validate(file).unwrap_err()).0,
+        "walls.restitution"
+    );
 }
 
 fn two_spheres() -> Cloud {

@@ -78,7 +78,8 @@ pub enum CollisionCells {
     Grid { spacing: f64 },
 }
 
-/// Settings of the collision stage (`constant/collisionProperties`).
+/// Settings of the collision stage (`collisions { ... }` of
+/// `constant/cylinderCloudProperties`).
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(rename_all = "camelCase", deny_unknown_fields)]
 pub struct CollisionSettings {
@@ -132,25 +133,25 @@ impl CollisionSettings {
         let bad = |entry: &str, msg: String| Err(Error::input(file, entry, msg));
         if !(0.0..=1.0).contains(&self.restitution) {
             return bad(
-                "restitution",
+                "collisions.restitution",
                 format!("{} is not in [0, 1]", self.restitution),
             );
         }
         if !(self.friction >= 0.0 && self.friction.is_finite()) {
             return bad(
-                "friction",
+                "collisions.friction",
                 format!("{} is not a finite number >= 0", self.friction),
             );
         }
         if !(self.weight > 0.0 && self.weight.is_finite()) {
             return bad(
-                "weight",
+                "collisions.weight",
                 format!("{} is not a finite number > 0", self.weight),
             );
         }
         if !(self.max_probability > 0.0 && self.max_probability <= 1.0) {
             return bad(
-                "maxProbability",
+                "collisions.maxProbability",
                 format!("{} is not in (0, 1]", self.max_probability),
             );
         }
@@ -158,7 +159,7 @@ impl CollisionSettings {
             && !(spacing > 0.0 && spacing.is_finite())
         {
             return bad(
-                "cells",
+                "collisions.cells",
                 format!("Grid spacing {spacing} is not a finite length > 0"),
             );
         }
