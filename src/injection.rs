@@ -92,10 +92,40 @@ pub fn inject(case: &Path, props: &CloudProperties, mesh: Option<&Mesh>) -> Resu
     };
     let inj = &props.injection;
     match inj.kind.as_str() {
-        "file" => read_table(case, inj, &mut cloud)?,
+        "file" => {
+            let lines = read_table(case, inj, &mut cloud)?;
+            check_table(case, inj, mesh, &classes, &cloud, &lines)?;
+        }
         _ => random_box(case, props, inj, mesh, &classes, &mut cloud)?,
     }
     Ok(cloud)
+}
+
+/// Points of a particle's body that must all lie in the mesh: for a
+/// cylinder both end-cap centres and the centre, offset by the radius across
+/// the axis; for a sphere the centre and the six poles along the axes (a
+/// bead resting on a floor has its lowest pole on the wall: still inside).
+fn body_probes(x: Vec3, axis: Vec3, class: &crate::state::ParticleClass) -> [Vec3; 7] {
+    let r = 0.5 * class.diameter;
+    if class.is_sphere() {
+        let (ex, ey, ez) = (r * Vec3::x(), r * Vec3::y(), r * Vec3::z());
+        return [x, x + ex, x - ex, x + ey, x - ey, x + ez, x - ez];
+    }
+    let half = 0.5 * class.length * axis;
+    let (p1, q1) = (x - half, x + half);
+    let perp = axis
+        .cross(&Vec3::x())
+        .try_normalize(1e-9)
+        .unwrap_or_else(|| axis.cross(&Vec3::y()).normalize());
+    [
+        p1,
+        q1,
+        x,
+        p1 + r * perp,
+        q1 - r * perp,
+        x + r * perp,
+        x - r * perp,
+    ]
 }
 
 /// A point as the dictionaries write it: `(x y z)`.
@@ -233,28 +263,14 @@ fn random_box(
                 in_a_row += 1;
                 continue;
             }
-            if let Some(m) = mesh {
-                // The whole body must be inside the mesh: both end-cap centres
-                // and the centre, offset by the radius across the axis.
-                let r = 0.5 * class.diameter;
-                let perp = a
-                    .cross(&Vec3::x())
-                    .try_normalize(1e-9)
-                    .unwrap_or_else(|| a.cross(&Vec3::y()).normalize());
-                let probes = [
-                    p1,
-                    q1,
-                    x,
-                    p1 + r * perp,
-                    q1 - r * perp,
-                    x + r * perp,
-                    x - r * perp,
-                ];
-                if probes.iter().any(|p| m.locate(p, None).is_none()) {
-                    outside += 1;
-                    in_a_row += 1;
-                    continue;
-                }
+            if let Some(m) = mesh
+                && body_probes(x, a, class)
+                    .iter()
+                    .any(|p| m.locate(p, None).is_none())
+            {
+                outside += 1;
+                in_a_row += 1;
+                continue;
             }
             let id = cloud.len() as u64;
             let i = cloud.push(id, ci as u32, x, vel, q, Vec3::zeros());
@@ -266,7 +282,9 @@ fn random_box(
     Ok(())
 }
 
-fn read_table(case: &Path, inj: &InjectionDict, cloud: &mut Cloud) -> Result<()> {
+/// Reads the table into `cloud`; returns each particle's line number.
+fn read_table(case: &Path, inj: &InjectionDict, cloud: &mut Cloud) -> Result<Vec<usize>> {
+    let mut lines = Vec::new();
     let rel = inj.file.clone().unwrap_or_default();
     let path = case.join(&rel);
     let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
@@ -328,6 +346,124 @@ fn read_table(case: &Path, inj: &InjectionDict, cloud: &mut Cloud) -> Result<()>
             q,
             Vec3::zeros(),
         );
+        lines.push(lineno + 1);
+    }
+    Ok(lines)
+}
+
+/// What a table must agree with: each class's `number` (or `totalMass`)
+/// is its count of lines, every body lies inside the mesh, and no two
+/// bodies overlap (by more than 1e-6 of their diameters: a lattice of
+/// touching beads is fine). Each error names the table and its line.
+fn check_table(
+    case: &Path,
+    inj: &InjectionDict,
+    mesh: Option<&Mesh>,
+    classes: &[(crate::state::ParticleClass, usize)],
+    cloud: &Cloud,
+    lines: &[usize],
+) -> Result<()> {
+    let path = case.join(inj.file.clone().unwrap_or_default());
+    for (ci, (class, n)) in classes.iter().enumerate() {
+        let found = cloud.class.iter().filter(|&&k| k as usize == ci).count();
+        if found != *n {
+            return Err(Error::input(
+                CloudProperties::path(case),
+                format!("classes.{}", class.name),
+                format!(
+                    "{n} particles of class `{}` (its number or totalMass), but the table {} \
+                     has {found}; expected the class's count to be its lines in the table",
+                    class.name,
+                    path.display()
+                ),
+            ));
+        }
+    }
+    if let Some(m) = mesh {
+        for (i, line) in lines.iter().enumerate() {
+            let class = cloud.class_of(i);
+            let x = cloud.pos[i];
+            let inside = m.locate(&x, None).is_some();
+            if !inside
+                || body_probes(x, cloud.axis(i), class)
+                    .iter()
+                    .any(|p| m.locate(p, None).is_none())
+            {
+                return Err(Error::input(
+                    &path,
+                    format!("line {line}"),
+                    format!(
+                        "the {} at {} {}; expected every particle wholly inside \
+                         constant/polyMesh",
+                        if class.is_sphere() {
+                            "sphere"
+                        } else {
+                            "cylinder"
+                        },
+                        point_text(&x),
+                        if inside {
+                            "pokes through the boundary"
+                        } else {
+                            "is outside the mesh"
+                        }
+                    ),
+                ));
+            }
+        }
+    }
+    // Overlaps, among the 27 neighbouring bins of a hash grid of spacing
+    // >= the largest body.
+    let h = classes
+        .iter()
+        .map(|(c, _)| c.length + c.diameter)
+        .fold(0.0, f64::max)
+        * 1.01;
+    let key = |x: &Vec3| {
+        (
+            (x.x / h).floor() as i64,
+            (x.y / h).floor() as i64,
+            (x.z / h).floor() as i64,
+        )
+    };
+    let mut bins: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    for i in 0..cloud.len() {
+        let k = key(&cloud.pos[i]);
+        let ci = cloud.class_of(i);
+        let hi = 0.5 * ci.length * cloud.axis(i);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = bins.get(&(k.0 + dx, k.1 + dy, k.2 + dz)) else {
+                        continue;
+                    };
+                    for &j in list {
+                        let cj = cloud.class_of(j);
+                        let hj = 0.5 * cj.length * cloud.axis(j);
+                        let dmin = 0.5 * (ci.diameter + cj.diameter);
+                        let d = segment_distance(
+                            cloud.pos[i] - hi,
+                            cloud.pos[i] + hi,
+                            cloud.pos[j] - hj,
+                            cloud.pos[j] + hj,
+                        );
+                        if d < dmin * (1.0 - 1e-6) {
+                            return Err(Error::input(
+                                &path,
+                                format!("line {}", lines[i]),
+                                format!(
+                                    "the particle at {} overlaps the one of line {} (axes \
+                                     {d:.3e} m apart, radii {dmin:.3e} m); expected bodies that \
+                                     at most touch",
+                                    point_text(&cloud.pos[i]),
+                                    lines[j]
+                                ),
+                            ));
+                        }
+                    }
+                }
+            }
+        }
+        bins.entry(k).or_default().push(i);
     }
     Ok(())
 }

@@ -161,6 +161,65 @@ fn check_refuses_impossible_runs_at_once() {
     }
 }
 
+/// A table of particles must agree with the classes and the mesh: each
+/// error names the table's line (or the class) and what was expected.
+#[test]
+fn tables_that_disagree_with_the_mesh_or_the_classes_are_refused() {
+    // Two vertical pellets (L = 10 mm, d = 3 mm) in the 40 x 40 x 80 mm box.
+    let good = "pellet 0 0 0.02 0 0 1\npellet 0.01 0 0.02 0 0 1\n";
+    let cases: [(&str, &str, &str, &str); 5] = [
+        (good, "number 2;", "", ""),
+        (
+            "pellet 0 0 0.02 0 0 1\npellet 0.5 0 0.02 0 0 1\n",
+            "number 2;",
+            "line 2",
+            "is outside the mesh",
+        ),
+        // Its lower end cap 2 mm below the floor.
+        (
+            "pellet 0 0 0.02 0 0 1\npellet 0.01 0 0.003 0 0 1\n",
+            "number 2;",
+            "line 2",
+            "pokes through the boundary",
+        ),
+        (
+            "pellet 0 0 0.02 0 0 1\n# a copy\npellet 0 0 0.02 0 0 1\n",
+            "number 2;",
+            "line 3",
+            "overlaps the one of line 1",
+        ),
+        (good, "number 60;", "classes.pellet", "the table"),
+    ];
+    for (k, (table, number, entry, phrase)) in cases.iter().enumerate() {
+        let dir = case(&format!("frozen_table_{k}"), |t| {
+            let from = t.find("injection").unwrap();
+            let to = from + t[from..].find('}').unwrap() + 1;
+            format!(
+                "{}injection {{ type file; file \"t.txt\"; }}{}",
+                &t[..from],
+                &t[to..]
+            )
+            .replace("number 60;", number)
+        });
+        std::fs::write(dir.join("t.txt"), table).unwrap();
+        let o = cylflow(&["check", dir.to_str().unwrap()]);
+        let out = text(&o);
+        if entry.is_empty() {
+            assert!(o.status.success(), "{out}");
+            continue;
+        }
+        assert!(
+            !o.status.success(),
+            "check accepted table {table:?}:\n{out}"
+        );
+        assert!(
+            out.contains(&format!(": {entry}: ")),
+            "`{entry}` not named: {out}"
+        );
+        assert!(out.contains(phrase), "no `{phrase}` in: {out}");
+    }
+}
+
 #[test]
 fn run_writes_paraview_series_and_checkpoints() {
     let dir = case("frozen_output", |t| set_end(t, "0.02"));
