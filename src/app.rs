@@ -609,6 +609,14 @@ pub fn check(case: &Path) -> Result<()> {
         }
         None => println!("mesh        none (unbounded analytic gas)"),
     }
+    if coupled == "none" && props.run.is_none() {
+        return Err(Error::input(
+            CloudProperties::path(case),
+            "run",
+            "a frozen-gas run (transport none or no couplingProperties) needs \
+             `run { endTime ..; deltaT ..; writeInterval ..; }`",
+        ));
+    }
     if coupled != "none" {
         // What a coupled run reads besides the cloud: the coupling settings
         // (transport_of read them), the solver's time control, and the mesh

@@ -86,7 +86,13 @@ fn beads_are_called_spheres_and_times_print_as_set() {
 /// once, naming the file, the entry and what was expected.
 #[test]
 fn check_refuses_impossible_runs_at_once() {
-    let cases: [(&str, &str, &str, &str); 12] = [
+    let cases: [(&str, &str, &str, &str); 13] = [
+        (
+            "run { endTime 0.1; deltaT 1e-4; writeInterval 0.02; }",
+            "",
+            "run",
+            "needs `run {",
+        ),
         // One pellet is 5.65e-5 kg: 1e-9 kg rounds to none.
         (
             "number 60;",

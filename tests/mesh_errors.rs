@@ -474,3 +474,18 @@ fn fields_read_and_malformed_fields_fail() {
         &["missing ';'"],
     );
 }
+
+/// The internal face (0) losing a vertex, 4 -> 3 points: both cells are
+/// left open (their area vectors no longer sum to zero), which the inside
+/// test would take for an unbounded domain.
+#[test]
+fn face_that_lost_a_vertex_leaves_its_cells_open() {
+    let d = copy();
+    edit(d.path(), "faces", "4(1 4 10 7)", "3(1 4 10)");
+    fails(
+        d.path(),
+        "faces",
+        "faces",
+        &["cell 0 is not closed", "checkMesh"],
+    );
+}

@@ -431,6 +431,34 @@ impl Mesh {
             geometry::face_centres_areas(&points, &face_offsets, &face_labels);
         let (cell_centres, cell_volumes) =
             geometry::cell_centres_volumes(n_cells, &owner, &neighbour, &face_centres, &face_areas);
+        // Every cell closed: its outward area vectors sum to zero, up to
+        // 1e-6 of their magnitudes (checkMesh's closedness threshold). A
+        // face that lost a vertex or a missing face leaves two cells open,
+        // which the inside test would then take for unbounded.
+        let mut open = vec![Vec3::zeros(); n_cells];
+        let mut total = vec![0.0_f64; n_cells];
+        for f in 0..n_faces {
+            let (o, a) = (owner[f] as usize, face_areas[f]);
+            open[o] += a;
+            total[o] += a.norm();
+            if f < n_internal {
+                let nb = neighbour[f] as usize;
+                open[nb] -= a;
+                total[nb] += a.norm();
+            }
+        }
+        if let Some(c) = (0..n_cells).find(|&c| !(open[c].norm() <= 1e-6 * total[c])) {
+            return Err(Error::input(
+                &src.faces,
+                "faces",
+                format!(
+                    "cell {c} is not closed: its faces' area vectors sum to {:.3e} of their \
+                     total (at most 1e-6 expected); a face with a wrong vertex list, or a \
+                     missing face (check faces, owner and neighbour, e.g. with checkMesh)",
+                    open[c].norm() / total[c]
+                ),
+            ));
+        }
 
         let mut cell_bbox = vec![Aabb::empty(); n_cells];
         let mut bbox = Aabb::empty();
