@@ -42,10 +42,11 @@ pub fn decomposed_ranks(case: &Path) -> usize {
 /// them): OpenFOAM allocates and frees its temporary fields every step, and
 /// with glibc's defaults each free at the top of the heap gives the pages
 /// back (`brk`) only for the next step to fault them in again. On the
-/// Goldschmidt bed (675 cells) that churn was 40 % of the gas step (4.9 ->
-/// 2.9 ms per step with these settings); the fields written are bit for bit
-/// the same (it changes where memory comes from, not the arithmetic). The
-/// cost is up to 64 MB of heap kept per process.
+/// Goldschmidt bed (675 cells) that churn was 45 % of the gas step alone
+/// (5.3 -> 2.9 ms per step with these settings) and a third of the coupled
+/// run's wait for the gas (0.5 s, 2500 steps: 18.7 -> 11.9 s); the fields
+/// written are bit for bit the same (it changes where memory comes from,
+/// not the arithmetic). The cost is up to 64 MB of heap kept per process.
 pub const SOLVER_MALLOC_ENV: [(&str, &str); 2] = [
     ("MALLOC_TOP_PAD_", "67108864"),
     ("MALLOC_TRIM_THRESHOLD_", "67108864"),
