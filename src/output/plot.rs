@@ -47,13 +47,23 @@ pub fn line_chart(
     font()?;
     let mut lo = (f64::INFINITY, f64::INFINITY);
     let mut hi = (f64::NEG_INFINITY, f64::NEG_INFINITY);
+    let mut ys = Vec::new();
     for s in series {
         for &(x, y) in s.points {
             if x.is_finite() && y.is_finite() {
-                lo = (lo.0.min(x), lo.1.min(y));
-                hi = (hi.0.max(x), hi.1.max(y));
+                lo.0 = lo.0.min(x);
+                hi.0 = hi.0.max(x);
+                ys.push(y);
             }
         }
+    }
+    // The y range spans the 0.2 to 99.8 % quantiles of all points, so that
+    // one series' start-up spike does not flatten the others (what lies
+    // beyond is clipped at the frame).
+    ys.sort_by(f64::total_cmp);
+    if let (Some(_), Some(_)) = (ys.first(), ys.last()) {
+        let at = |q: f64| ys[((ys.len() - 1) as f64 * q).round() as usize];
+        (lo.1, hi.1) = (at(0.002), at(0.998));
     }
     if let Some(h) = hline {
         lo.1 = lo.1.min(h);
