@@ -5,6 +5,8 @@
 //! come closer than the sum of their radii (the capsule test). It rejects a
 //! few end-to-end placements that would not touch, never accepts a real
 //! overlap, and is what keeps the initial state free of interpenetration.
+//! A table is the user's own placement: there only certain overlaps are
+//! refused ([`bodies_overlap`]), so that end-on rods that touch are fine.
 
 use crate::config::{CloudProperties, InjectionDict};
 use crate::error::{Error, Result};
@@ -126,6 +128,41 @@ fn body_probes(x: Vec3, axis: Vec3, class: &crate::state::ParticleClass) -> [Vec
         x + r * perp,
         x - r * perp,
     ]
+}
+
+/// Whether particles `i` and `j`, whose axis segments come closer than
+/// the sum of their radii, really overlap. The capsule test alone is exact
+/// for spheres but too strict for flat-ended cylinders (end-on neighbours
+/// touch at their caps, where capsules would overlap), so for cylinders an
+/// overlap is reported when it is certain: the closest points of the axes
+/// lie inside both segments (then the line between them, perpendicular to
+/// both axes and shorter than r_i + r_j, runs through both bodies), or one
+/// centre lies inside the other body (duplicated lines).
+fn bodies_overlap(cloud: &Cloud, i: usize, j: usize) -> bool {
+    let (ci, cj) = (cloud.class_of(i), cloud.class_of(j));
+    if ci.is_sphere() && cj.is_sphere() {
+        return true;
+    }
+    let (ai, aj) = (cloud.axis(i), cloud.axis(j));
+    let (hi, hj) = (0.5 * ci.length * ai, 0.5 * cj.length * aj);
+    let (s, t) = crate::collide::geometry::closest_params_segments(
+        &(cloud.pos[i] - hi),
+        &(2.0 * hi),
+        &(cloud.pos[j] - hj),
+        &(2.0 * hj),
+    );
+    let interior = |u: f64, len: f64| len == 0.0 || (u > 0.0 && u < 1.0);
+    if interior(s, ci.length) && interior(t, cj.length) {
+        return true;
+    }
+    let inside = |x: Vec3, c: Vec3, a: Vec3, class: &crate::state::ParticleClass| {
+        let rel = x - c;
+        let axial = rel.dot(&a);
+        let radial = (rel - axial * a).norm();
+        axial.abs() < 0.5 * class.length * (1.0 - 1e-6)
+            && radial < 0.5 * class.diameter * (1.0 - 1e-6)
+    };
+    inside(cloud.pos[i], cloud.pos[j], aj, cj) || inside(cloud.pos[j], cloud.pos[i], ai, ci)
 }
 
 /// A point as the dictionaries write it: `(x y z)`.
@@ -446,7 +483,7 @@ fn check_table(
                             cloud.pos[j] - hj,
                             cloud.pos[j] + hj,
                         );
-                        if d < dmin * (1.0 - 1e-6) {
+                        if d < dmin * (1.0 - 1e-6) && bodies_overlap(cloud, i, j) {
                             return Err(Error::input(
                                 &path,
                                 format!("line {}", lines[i]),
