@@ -7,6 +7,7 @@ use crate::collide::{CollisionModel, CollisionStage};
 use crate::config::CloudProperties;
 use crate::coupling::{CouplingSettings, Deposit, Spreading};
 use crate::error::{Error, Result};
+use crate::exchange::Transport;
 use crate::gas::{Analytic, CellFields, GasProperties, GasSource};
 use crate::mesh::Mesh;
 use crate::output::ParticleOutput;
@@ -475,7 +476,7 @@ impl Progress {
 /// `cylflow run CASE`.
 pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     let pool = thread_pool(opts.threads)?;
-    let coupled = !opts.frozen && crate::coupled::transport_of(case)? != "none";
+    let coupled = !opts.frozen && crate::coupled::transport_of(case)? != Transport::None;
     // The whole run on a worker of the pool, so that the stages' parallel
     // loops start from inside it: called from outside, each of them handed
     // its work over to the pool and waited for it to finish, tens of
@@ -609,7 +610,7 @@ pub fn check(case: &Path) -> Result<()> {
         }
         None => println!("mesh        none (unbounded analytic gas)"),
     }
-    if coupled == "none" && props.run.is_none() {
+    if coupled == Transport::None && props.run.is_none() {
         return Err(Error::input(
             CloudProperties::path(case),
             "run",
@@ -617,13 +618,13 @@ pub fn check(case: &Path) -> Result<()> {
              `run { endTime ..; deltaT ..; writeInterval ..; }`",
         ));
     }
-    if coupled != "none" {
+    if coupled != Transport::None {
         // What a coupled run reads besides the cloud: the coupling settings
         // (transport_of read them), the solver's time control, and the mesh
         // that both sides must share.
         let control = crate::coupled::ControlDict::read(case)?;
         if engine.mesh.is_none() {
-            return Err(crate::coupled::no_mesh_error(case, &coupled));
+            return Err(crate::coupled::no_mesh_error(case, coupled));
         }
         println!(
             "control     deltaT {} s to endTime {} s ({} fluid steps)",
@@ -633,8 +634,10 @@ pub fn check(case: &Path) -> Result<()> {
         );
     }
     println!(
-        "gas         rho = {} kg/m3, nu = {} m2/s, transport {coupled}",
-        gp.rho, gp.nu
+        "gas         rho = {} kg/m3, nu = {} m2/s, transport {}",
+        gp.rho,
+        gp.nu,
+        coupled.name()
     );
     let mu = gp.rho * gp.nu;
     let g = props.gravity().norm();
@@ -724,7 +727,7 @@ pub fn check(case: &Path) -> Result<()> {
             "turbulence",
             !matches!(engine.dispersion, Dispersion::None(_)),
         ),
-        ("deposit", coupled != "none"),
+        ("deposit", coupled != Transport::None),
     ];
     if let Some(p) = &engine.packing {
         let rho_max = engine

@@ -384,18 +384,18 @@ impl CloudProperties {
                     );
                 }
             }
-            let length = if c.is_sphere() { 1e-3 } else { c.length() };
+            // (A sphere has no length to check.)
+            let length = (!c.is_sphere()).then(|| ("length", c.length(), 1e-7, 10.0, "m"));
             // Positive, and within what a particle of a gas-solid flow can
             // be: far outside, the products of the force and mass terms
             // overflow or underflow (a 1e-300 m diameter, a 1e308 kg/m3
             // density) and the run fails steps later with inf or NaN.
-            for (key, v, lo, hi, unit) in [
-                ("length", length, 1e-7, 10.0, "m"),
+            for (key, v, lo, hi, unit) in length.into_iter().chain([
                 ("diameter", c.diameter, 1e-7, 10.0, "m"),
                 // Up to 1e12: far beyond any material, so that a bed can be
                 // held in place by a huge density (the packed-bed tests).
                 ("density", c.density, 1e-3, 1e12, "kg/m3"),
-            ] {
+            ]) {
                 if !(v.is_finite() && v > 0.0) {
                     return bad(
                         format!("classes.{name}.{key}"),

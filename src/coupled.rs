@@ -19,27 +19,23 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 /// The transport the case asks for (`none` without a couplingProperties).
-pub fn transport_of(case: &Path) -> Result<String> {
+pub fn transport_of(case: &Path) -> Result<Transport> {
     if !case.join("constant").join("couplingProperties").exists() {
-        return Ok("none".into());
+        return Ok(Transport::None);
     }
-    Ok(match CouplingSettings::read(case)?.transport {
-        Transport::None => "none",
-        Transport::Shm => "shm",
-        Transport::File => "file",
-    }
-    .into())
+    Ok(CouplingSettings::read(case)?.transport)
 }
 
 /// A coupled case without a mesh (a missing or partial constant/polyMesh):
 /// the engine would otherwise take it for an unbounded analytic gas.
-pub(crate) fn no_mesh_error(case: &Path, transport: &str) -> Error {
+pub(crate) fn no_mesh_error(case: &Path, transport: Transport) -> Error {
     Error::input(
         case.join("constant").join("polyMesh"),
         "faces",
         format!(
-            "transport {transport} couples to cylflowFoam on the case's mesh; expected \
-             constant/polyMesh with points, faces, owner, neighbour and boundary (run blockMesh)"
+            "transport {} couples to cylflowFoam on the case's mesh; expected \
+             constant/polyMesh with points, faces, owner, neighbour and boundary (run blockMesh)",
+            transport.name()
         ),
     )
 }
@@ -148,7 +144,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     };
     let (mut engine, props) = build_engine(case, Some(coupling), restart.as_deref())?;
     if engine.mesh.is_none() {
-        return Err(no_mesh_error(case, transport_of(case)?.as_str()));
+        return Err(no_mesh_error(case, settings.transport));
     }
     engine.gas_props.rho = settings.rho_gas;
 

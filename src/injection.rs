@@ -165,6 +165,44 @@ fn bodies_overlap(cloud: &Cloud, i: usize, j: usize) -> bool {
     inside(cloud.pos[i], cloud.pos[j], aj, cj) || inside(cloud.pos[j], cloud.pos[i], ai, ci)
 }
 
+/// A hash grid of particle indices by position: bins of side `h` from
+/// `origin`, so that every particle within `h` of a point lies in the 27
+/// bins around it.
+struct Bins {
+    origin: Vec3,
+    h: f64,
+    map: HashMap<(i64, i64, i64), Vec<usize>>,
+}
+
+impl Bins {
+    fn new(origin: Vec3, h: f64) -> Self {
+        Bins {
+            origin,
+            h,
+            map: HashMap::new(),
+        }
+    }
+    fn key(&self, x: &Vec3) -> (i64, i64, i64) {
+        let r = (x - self.origin) / self.h;
+        (r.x.floor() as i64, r.y.floor() as i64, r.z.floor() as i64)
+    }
+    fn insert(&mut self, x: &Vec3, i: usize) {
+        self.map.entry(self.key(x)).or_default().push(i);
+    }
+    /// The particles in the 27 bins around `x`.
+    fn near(&self, x: &Vec3) -> impl Iterator<Item = usize> + '_ {
+        let k = self.key(x);
+        (0..27).flat_map(move |n| {
+            let (dx, dy, dz) = (n % 3 - 1, n / 3 % 3 - 1, n / 9 - 1);
+            self.map
+                .get(&(k.0 + dx, k.1 + dy, k.2 + dz))
+                .into_iter()
+                .flatten()
+                .copied()
+        })
+    }
+}
+
 /// A point as the dictionaries write it: `(x y z)`.
 fn point_text(p: &Vec3) -> String {
     format!("({} {} {})", p.x, p.y, p.z)
@@ -192,11 +230,7 @@ fn random_box(
     let path = CloudProperties::path(case);
     let lo = Vec3::from(inj.min.unwrap_or_default());
     let hi = Vec3::from(inj.max.unwrap_or_default());
-    let noun = if classes.iter().all(|(c, _)| c.is_sphere()) {
-        "spheres"
-    } else {
-        "cylinders"
-    };
+    let noun = cloud.noun();
     let box_volume = (hi - lo).iter().map(|e| e.max(0.0)).product::<f64>();
     let solid: f64 = classes.iter().map(|(c, n)| *n as f64 * c.volume()).sum();
     if solid > RANDOM_PLACEMENT_LIMIT * box_volume {
@@ -222,15 +256,7 @@ fn random_box(
         .fold(0.0, f64::max);
     // Hash grid of spacing >= the largest cylinder: overlaps are found among
     // the 27 neighbouring bins.
-    let h = max_len * 1.01;
-    let key = |x: &Vec3| {
-        (
-            ((x.x - lo.x) / h).floor() as i64,
-            ((x.y - lo.y) / h).floor() as i64,
-            ((x.z - lo.z) / h).floor() as i64,
-        )
-    };
-    let mut bins: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut bins = Bins::new(lo, max_len * 1.01);
     let total: usize = classes.iter().map(|(_, n)| n).sum();
     let mut rng = stream(props.seed, Purpose::Injection, 0, 0);
     let max_attempts = 200 * total.max(1) + 10_000;
@@ -274,27 +300,12 @@ fn random_box(
             let a = q * Vec3::z();
             let half = 0.5 * class.length * a;
             let (p1, q1) = (x - half, x + half);
-            let k = key(&x);
-            let mut ok = true;
-            'search: for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        if let Some(list) = bins.get(&(k.0 + dx, k.1 + dy, k.2 + dz)) {
-                            for &j in list {
-                                let cj = cloud.class_of(j);
-                                let hj = 0.5 * cj.length * cloud.axis(j);
-                                let dmin = 0.5 * (class.diameter + cj.diameter);
-                                if segment_distance(p1, q1, cloud.pos[j] - hj, cloud.pos[j] + hj)
-                                    < dmin
-                                {
-                                    ok = false;
-                                    break 'search;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
+            let ok = bins.near(&x).all(|j| {
+                let cj = cloud.class_of(j);
+                let hj = 0.5 * cj.length * cloud.axis(j);
+                let dmin = 0.5 * (class.diameter + cj.diameter);
+                segment_distance(p1, q1, cloud.pos[j] - hj, cloud.pos[j] + hj) >= dmin
+            });
             if !ok {
                 overlapping += 1;
                 in_a_row += 1;
@@ -311,7 +322,7 @@ fn random_box(
             }
             let id = cloud.len() as u64;
             let i = cloud.push(id, ci as u32, x, vel, q, Vec3::zeros());
-            bins.entry(k).or_default().push(i);
+            bins.insert(&x, i);
             placed += 1;
             in_a_row = 0;
         }
@@ -450,57 +461,41 @@ fn check_table(
     }
     // Overlaps, among the 27 neighbouring bins of a hash grid of spacing
     // >= the largest body.
-    let h = classes
-        .iter()
-        .map(|(c, _)| c.length + c.diameter)
-        .fold(0.0, f64::max)
-        * 1.01;
-    let key = |x: &Vec3| {
-        (
-            (x.x / h).floor() as i64,
-            (x.y / h).floor() as i64,
-            (x.z / h).floor() as i64,
-        )
-    };
-    let mut bins: HashMap<(i64, i64, i64), Vec<usize>> = HashMap::new();
+    let mut bins = Bins::new(
+        Vec3::zeros(),
+        classes
+            .iter()
+            .map(|(c, _)| c.length + c.diameter)
+            .fold(0.0, f64::max)
+            * 1.01,
+    );
     for i in 0..cloud.len() {
-        let k = key(&cloud.pos[i]);
         let ci = cloud.class_of(i);
         let hi = 0.5 * ci.length * cloud.axis(i);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let Some(list) = bins.get(&(k.0 + dx, k.1 + dy, k.2 + dz)) else {
-                        continue;
-                    };
-                    for &j in list {
-                        let cj = cloud.class_of(j);
-                        let hj = 0.5 * cj.length * cloud.axis(j);
-                        let dmin = 0.5 * (ci.diameter + cj.diameter);
-                        let d = segment_distance(
-                            cloud.pos[i] - hi,
-                            cloud.pos[i] + hi,
-                            cloud.pos[j] - hj,
-                            cloud.pos[j] + hj,
-                        );
-                        if d < dmin * (1.0 - 1e-6) && bodies_overlap(cloud, i, j) {
-                            return Err(Error::input(
-                                &path,
-                                format!("line {}", lines[i]),
-                                format!(
-                                    "the particle at {} overlaps the one of line {} (axes \
-                                     {d:.3e} m apart, radii {dmin:.3e} m); expected bodies that \
-                                     at most touch",
-                                    point_text(&cloud.pos[i]),
-                                    lines[j]
-                                ),
-                            ));
-                        }
-                    }
-                }
+        for j in bins.near(&cloud.pos[i]) {
+            let cj = cloud.class_of(j);
+            let hj = 0.5 * cj.length * cloud.axis(j);
+            let dmin = 0.5 * (ci.diameter + cj.diameter);
+            let d = segment_distance(
+                cloud.pos[i] - hi,
+                cloud.pos[i] + hi,
+                cloud.pos[j] - hj,
+                cloud.pos[j] + hj,
+            );
+            if d < dmin * (1.0 - 1e-6) && bodies_overlap(cloud, i, j) {
+                return Err(Error::input(
+                    &path,
+                    format!("line {}", lines[i]),
+                    format!(
+                        "the particle at {} overlaps the one of line {} (axes {d:.3e} m apart, \
+                         radii {dmin:.3e} m); expected bodies that at most touch",
+                        point_text(&cloud.pos[i]),
+                        lines[j]
+                    ),
+                ));
             }
         }
-        bins.entry(k).or_default().push(i);
+        bins.insert(&cloud.pos[i], i);
     }
     Ok(())
 }

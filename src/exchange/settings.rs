@@ -23,6 +23,17 @@ pub enum Transport {
     File,
 }
 
+impl Transport {
+    /// The dictionary's word for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::None => "none",
+            Transport::Shm => "shm",
+            Transport::File => "file",
+        }
+    }
+}
+
 /// The entries of `constant/couplingProperties`, with the contract's defaults.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CouplingSettings {
@@ -67,15 +78,22 @@ fn defaults_text() -> &'static str {
     &DEFAULTS_H[start..end.max(start)]
 }
 
+/// The entries of [`DEFAULTS_H`].
+fn default_entries() -> Entries {
+    // A compiled-in constant; `defaults_file_is_complete` tests that it
+    // parses and names every entry.
+    crate::foam::from_str(defaults_text(), Path::new(DEFAULTS_FILE))
+        .expect("couplingDefaults.H is a valid couplingProperties")
+}
+
+/// Where [`DEFAULTS_H`] lives, for messages.
+const DEFAULTS_FILE: &str = "openfoam/cylflowFoam/couplingDefaults.H";
+
 impl Default for CouplingSettings {
     /// The values of `couplingDefaults.H`.
     fn default() -> Self {
-        let file = Path::new("openfoam/cylflowFoam/couplingDefaults.H");
-        // A compiled-in constant; `defaults_file_is_complete` tests that it
-        // parses and names every entry.
-        crate::foam::from_str::<Entries>(defaults_text(), file)
-            .and_then(|d| Self::from_entries(d, None, file))
-            .expect("couplingDefaults.H is a valid, complete couplingProperties")
+        Self::from_entries(default_entries(), Path::new(DEFAULTS_FILE))
+            .expect("couplingDefaults.H names every entry with a valid value")
     }
 }
 
@@ -99,98 +117,75 @@ impl CouplingSettings {
 
     /// Parses the dictionary text (through the project's OpenFOAM dictionary
     /// reader, [`crate::foam`]); `file` names the file in error messages.
+    /// An entry the text lacks takes the defaults file's value.
     pub fn parse(text: &str, file: &Path) -> Result<Self> {
         let d: Entries = crate::foam::from_str(text, file)?;
-        Self::from_entries(d, Some(Self::default()), file)
+        Self::from_entries(d.or(default_entries()), file)
     }
 
-    /// The settings of the entries `d` over `base` (every entry required
-    /// without a base: the defaults file itself).
-    fn from_entries(d: Entries, base: Option<Self>, file: &Path) -> Result<Self> {
-        let mut s = match base {
-            Some(b) => b,
-            None => {
-                let present = [
-                    ("transport", d.transport.is_some()),
-                    ("channel", d.channel.is_some()),
-                    ("directory", d.directory.is_some()),
-                    ("interval", d.interval.is_some()),
-                    ("timeout", d.timeout.is_some()),
-                    ("alphaMin", d.alpha_min.is_some()),
-                    ("rhoGas", d.rho_gas.is_some()),
-                    ("cellVelocity", d.cell_velocity.is_some()),
-                ];
-                if let Some((key, _)) = present.iter().find(|(_, p)| !p) {
-                    return Err(Error::input(file, *key, "missing entry"));
-                }
-                // Placeholders, each overwritten by its entry below.
-                CouplingSettings {
-                    transport: Transport::None,
-                    channel: String::new(),
-                    directory: PathBuf::new(),
-                    interval: 0,
-                    timeout: Duration::ZERO,
-                    alpha_min: 0.0,
-                    rho_gas: 0.0,
-                    cell_velocity: CellVelocity::Momentum,
-                }
-            }
-        };
+    /// The settings of the entries `d`, each required and checked.
+    fn from_entries(d: Entries, file: &Path) -> Result<Self> {
         let bad = |key: &str, what: &str, found: &dyn std::fmt::Display| {
             Error::input(file, key, format!("{what}, found '{found}'"))
         };
-        if let Some(t) = d.transport {
-            s.transport = match t.as_str() {
-                "none" => Transport::None,
-                "shm" => Transport::Shm,
-                "file" => Transport::File,
-                _ => return Err(bad("transport", "expected one of none, shm, file", &t)),
-            };
+        fn need<T>(v: Option<T>, file: &Path, key: &str) -> Result<T> {
+            v.ok_or_else(|| Error::input(file, key, "missing entry"))
         }
-        if let Some(c) = d.channel {
-            if c.is_empty() || c.contains('/') {
-                return Err(bad("channel", "expected a non-empty name without '/'", &c));
-            }
-            s.channel = c;
+        let t = need(d.transport, file, "transport")?;
+        let transport = [Transport::None, Transport::Shm, Transport::File]
+            .into_iter()
+            .find(|x| x.name() == t)
+            .ok_or_else(|| bad("transport", "expected one of none, shm, file", &t))?;
+        let channel = need(d.channel, file, "channel")?;
+        if channel.is_empty() || channel.contains('/') {
+            return Err(bad(
+                "channel",
+                "expected a non-empty name without '/'",
+                &channel,
+            ));
         }
-        if let Some(dir) = d.directory {
-            if dir.as_os_str().is_empty() || dir.is_absolute() {
-                return Err(bad(
-                    "directory",
-                    "expected a non-empty directory relative to the case",
-                    &dir.display(),
-                ));
-            }
-            s.directory = dir;
+        let directory = need(d.directory, file, "directory")?;
+        if directory.as_os_str().is_empty() || directory.is_absolute() {
+            return Err(bad(
+                "directory",
+                "expected a non-empty directory relative to the case",
+                &directory.display(),
+            ));
         }
-        if let Some(i) = d.interval {
-            if i < 1 {
-                return Err(bad("interval", "expected an integer >= 1", &i));
-            }
-            s.interval = i;
+        let interval = need(d.interval, file, "interval")?;
+        if interval < 1 {
+            return Err(bad("interval", "expected an integer >= 1", &interval));
         }
-        if let Some(t) = d.timeout {
-            if !(t.is_finite() && t > 0.0 && t < 1e9) {
-                return Err(bad("timeout", "expected a positive number of seconds", &t));
-            }
-            s.timeout = Duration::from_secs_f64(t);
+        let timeout = need(d.timeout, file, "timeout")?;
+        if !(timeout.is_finite() && timeout > 0.0 && timeout < 1e9) {
+            return Err(bad(
+                "timeout",
+                "expected a positive number of seconds",
+                &timeout,
+            ));
         }
-        if let Some(a) = d.alpha_min {
-            if !(a > 0.0 && a <= 1.0) {
-                return Err(bad("alphaMin", "expected a number in (0, 1]", &a));
-            }
-            s.alpha_min = a;
+        let alpha_min = need(d.alpha_min, file, "alphaMin")?;
+        if !(alpha_min > 0.0 && alpha_min <= 1.0) {
+            return Err(bad("alphaMin", "expected a number in (0, 1]", &alpha_min));
         }
-        if let Some(r) = d.rho_gas {
-            if !(r.is_finite() && r > 0.0) {
-                return Err(bad("rhoGas", "expected a positive density in kg/m3", &r));
-            }
-            s.rho_gas = r;
+        let rho_gas = need(d.rho_gas, file, "rhoGas")?;
+        if !(rho_gas.is_finite() && rho_gas > 0.0) {
+            return Err(bad(
+                "rhoGas",
+                "expected a positive density in kg/m3",
+                &rho_gas,
+            ));
         }
-        if let Some(v) = d.cell_velocity {
-            s.cell_velocity = v;
-        }
-        Ok(s)
+        Ok(CouplingSettings {
+            transport,
+            channel,
+            directory,
+            interval,
+            timeout: Duration::from_secs_f64(timeout),
+            alpha_min,
+            rho_gas,
+            cell_velocity: need(d.cell_velocity, file, "cellVelocity")?,
+        })
     }
 
     /// The file-mode directory for `case_dir`.
@@ -217,6 +212,22 @@ struct Entries {
     alpha_min: Option<f64>,
     rho_gas: Option<f64>,
     cell_velocity: Option<CellVelocity>,
+}
+
+impl Entries {
+    /// These entries, with `base`'s wherever these have none.
+    fn or(self, base: Entries) -> Entries {
+        Entries {
+            transport: self.transport.or(base.transport),
+            channel: self.channel.or(base.channel),
+            directory: self.directory.or(base.directory),
+            interval: self.interval.or(base.interval),
+            timeout: self.timeout.or(base.timeout),
+            alpha_min: self.alpha_min.or(base.alpha_min),
+            rho_gas: self.rho_gas.or(base.rho_gas),
+            cell_velocity: self.cell_velocity.or(base.cell_velocity),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -61,7 +61,7 @@ pub fn line_chart(
     // one series' start-up spike does not flatten the others (what lies
     // beyond is clipped at the frame).
     ys.sort_by(f64::total_cmp);
-    if let (Some(_), Some(_)) = (ys.first(), ys.last()) {
+    if !ys.is_empty() {
         let at = |q: f64| ys[((ys.len() - 1) as f64 * q).round() as usize];
         (lo.1, hi.1) = (at(0.002), at(0.998));
     }

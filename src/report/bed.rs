@@ -422,10 +422,7 @@ pub fn report(runs: &[(String, PathBuf)], o: &ReportOptions, out: &Path) -> Resu
             s.lowest
         );
     }
-    let csv_path = out.join("bed_report.csv");
-    let tmp = out.join("bed_report.csv.tmp");
-    std::fs::write(&tmp, csv).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, &csv_path).map_err(|e| Error::io(&csv_path, e))?;
+    crate::output::write_atomic(&out.join("bed_report.csv"), csv.as_bytes())?;
     let series: Vec<Series> = stats
         .iter()
         .zip(&curves)
