@@ -370,7 +370,8 @@ impl WallSet {
     /// particle in a cell away from the walls, a few faces near them,
     /// instead of the index cells its sweep overlaps (on the 1 x 15 x 45
     /// Goldschmidt box, where every bead is within 7.5 mm of two walls, the
-    /// wall stage went from 132 to ... ns per bead and step).
+    /// wall stage went from 132 to 55 ns per bead and step, and to 14 with
+    /// the far-plane test of [`Self::chunk`]).
     pub fn index_mesh_cells(&mut self, mesh: &crate::mesh::Mesh, margin: f64) {
         self.cell_list_start.clear();
         self.cell_list.clear();
@@ -683,21 +684,23 @@ impl WallSet {
                 Some(d) => d[k],
                 None => v[k] * dt,
             };
-            // The per-cell list covers the sweep of the body about its
-            // centroid path (the reach of `earliest_hit`), bounded here with
-            // the sum of the components for the norms (larger: safe), which
-            // costs no square root (two of them had been the loop's critical
-            // path: a bead far from every listed face costs nothing else).
-            let l1 = |a: &Vec3| a.x.abs() + a.y.abs() + a.z.abs();
+            let sweep = sweep_reach(bound, &w[k], &d, dt);
             let list = match (cell, self.planes.is_empty()) {
-                (Some(cells), true) => self.cell_faces(
-                    cells[k],
-                    bound * (1.0 + l1(&w[k]) * dt) * (1.0 + 1e-12) + 2e-12 + l1(&d),
-                ),
+                (Some(cells), true) => self.cell_faces(cells[k], sweep),
                 _ => None,
             };
             match list {
                 Some([]) => continue,
+                // Every plane of the list farther from the centroid than the
+                // whole sweep reaches (bounding radius grown by the rotation,
+                // plus the drift): the sweep's own far test
+                // (`earliest_hit`: gap > reach + approach * dt) rejects each
+                // of them before anything else, so skipping it changes
+                // nothing. In a thin box every bead has a wall plane in its
+                // cell's list, but few are within a sweep of it (Goldschmidt
+                // bed, dense_bed bench on one thread: walls and drift 55 ->
+                // 14 ns per bead-step).
+                Some(groups) if beyond_sweep(groups, &x[k], sweep) => continue,
                 Some(_) => {}
                 None => {
                     if self.planes.is_empty()
@@ -1051,6 +1054,26 @@ impl WallSet {
     }
 }
 
+/// How far from its centroid the sweep of a body of bounding radius `bound`
+/// (body angular velocity `w`) over the drift `d` of length `dt` can reach:
+/// the reach of `earliest_hit` (bounding radius grown by the rotation, plus
+/// the drift), bounded with the sum of the components for the norms
+/// (larger: safe), which costs no square root (two of them had been the wall
+/// loop's critical path: a bead far from every listed face costs nothing
+/// else). The per-cell list of [`WallSet::chunk`] must cover it.
+#[inline]
+fn sweep_reach(bound: f64, w: &Vec3, d: &Vec3, dt: f64) -> f64 {
+    let l1 = |a: &Vec3| a.x.abs() + a.y.abs() + a.z.abs();
+    bound * (1.0 + l1(w) * dt) * (1.0 + 1e-12) + 2e-12 + l1(d)
+}
+
+/// Is every plane of `groups` farther from the centroid `x` than `sweep`
+/// (the reach of the body's sweep over its drift, see [`WallSet::chunk`])?
+#[inline]
+fn beyond_sweep(groups: &[Group], x: &Vec3, sweep: f64) -> bool {
+    groups.iter().all(|g| g.offset - g.normal.dot(x) > sweep)
+}
+
 /// Arm from the centroid to the support point of the body along `n`.
 pub fn support_arm(shape: &BodyShape, axis: &Vec3, n: &Vec3) -> Vec3 {
     const FLAT: f64 = 1e-9;
@@ -1133,6 +1156,100 @@ mod tests {
         assert!(
             skipped > 1000 && swept > 1000 && hits > 100,
             "{skipped} {swept} {hits}"
+        );
+    }
+
+    /// The far-plane skip of `chunk` skips only particles whose full sweep
+    /// finds nothing: beads and cylinders in a thin box (every one of them
+    /// has a wall plane in its cell's list, as in the Goldschmidt bed), up
+    /// to 3 m/s and 300 rad/s; for each skipped one, the sweep leaves its
+    /// velocity, spin and drift as they were (bit for bit) and counts
+    /// nothing. Both outcomes must occur, and impacts among the others.
+    #[test]
+    fn the_far_plane_skip_skips_only_particles_the_sweep_would_not_hit() {
+        let mesh = crate::mesh::Mesh::box_mesh([1, 6, 12], [0.0; 3], [0.015, 0.06, 0.12]).unwrap();
+        let classes = [
+            ParticleClass {
+                name: "bead".into(),
+                length: 0.0,
+                diameter: 0.0025,
+                density: 2500.0,
+                n_elements: 1,
+            },
+            ParticleClass {
+                name: "rod".into(),
+                length: 0.006,
+                diameter: 0.002,
+                density: 800.0,
+                n_elements: 3,
+            },
+        ];
+        let mut set = WallSet::from_faces(mesh.wall_faces().map(|f| WallPolygon {
+            vertices: f.vertices().collect(),
+            centre: f.centre,
+            normal_out: f.normal,
+        }))
+        .unwrap();
+        set.index_mesh_cells(&mesh, 2.0 * BodyShape::of(&classes[1]).bounding_radius());
+        set.prepare(&classes);
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut u = |a: f64, b: f64| a + (b - a) * rng.random::<f64>();
+        let (n, dt) = (4000, 2e-4);
+        let x: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(u(0.001, 0.014), u(0.001, 0.059), u(0.001, 0.119)))
+            .collect();
+        let v0: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0)))
+            .collect();
+        let w0: Vec<Vec3> = (0..n)
+            .map(|_| Vec3::new(u(-300.0, 300.0), u(-300.0, 300.0), u(-300.0, 300.0)))
+            .collect();
+        let q: Vec<Quat> = (0..n)
+            .map(|_| Quat::from_scaled_axis(Vec3::new(u(-3.0, 3.0), u(-3.0, 3.0), u(-3.0, 3.0))))
+            .collect();
+        let class: Vec<u32> = (0..n).map(|i| (i % 2) as u32).collect();
+        let cell: Vec<u32> = x.iter().map(|p| mesh.locate(p, None).unwrap()).collect();
+        let law = ImpactLaw {
+            restitution: 0.9,
+            friction: 0.3,
+        };
+        let (mut skipped, mut swept, mut hits) = (0, 0, 0);
+        for k in 0..n {
+            let (c, shape) = (class[k] as usize, &set.shapes[class[k] as usize]);
+            let d = v0[k] * dt;
+            let sweep = sweep_reach(set.reach[c], &w0[k], &d, dt);
+            let list = set
+                .cell_faces(cell[k], sweep)
+                .expect("a list covers the sweep");
+            assert!(
+                !list.is_empty(),
+                "every cell of a 1-cell-thick box lists a wall"
+            );
+            let (mut v, mut w) = (v0[k], w0[k]);
+            let mut path = Drift { d, t_ref: dt };
+            let stats = set.particle(
+                shape,
+                &x[k],
+                &q[k],
+                &mut v,
+                &mut w,
+                &mut path,
+                dt,
+                &law,
+                Some(list),
+            );
+            if beyond_sweep(list, &x[k], sweep) {
+                skipped += 1;
+                assert_eq!(stats, WallStats::default(), "particle {k}");
+                assert_eq!((v, w, path.d), (v0[k], w0[k], d), "particle {k}");
+            } else {
+                swept += 1;
+                hits += stats.hits;
+            }
+        }
+        assert!(
+            skipped > 500 && swept > 500 && hits > 50,
+            "{skipped} skipped, {swept} swept, {hits} impacts"
         );
     }
 }

@@ -61,13 +61,20 @@ fn scene(r: &mut Rand) -> (Cloud, Vec<GasSample>) {
         cloud.push(id as u64, class, r.vec(0.05), r.vec(2.0), q, r.vec(200.0));
     }
     let n = cloud.n_elements_total();
+    // A quarter of the elements in dense gas (Gidaspow's Ergun branch), in
+    // runs of 8 so that whole groups of lanes are dense (the kernel takes a
+    // group side by side when all its lanes are in one branch), and single
+    // ones (groups that mix the branches).
+    let mut dense = false;
     let gas = (0..n)
-        .map(|_| {
+        .map(|e| {
             let mut g =
                 GasSample::at_rest(r.range(0.8, 1.4), r.range(1.2e-5, 2.4e-5), Vec3::zeros());
             g.u = r.vec(6.0);
-            // A quarter of the elements in dense gas (Gidaspow's Ergun branch).
-            g.alpha = if r.next() < 0.25 {
+            if e % 8 == 0 {
+                dense = r.next() < 0.2;
+            }
+            g.alpha = if dense || r.next() < 0.05 {
                 r.range(0.4, 0.8)
             } else {
                 r.range(0.8, 1.0)

@@ -114,8 +114,12 @@ pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
 }
 
 /// [`beta`] of `LANES` elements side by side, bit for bit, when all are in
-/// the dilute (Wen-Yu, `alpha_g >= 0.8`) branch below `alpha_g Re = 1000`;
-/// `None` otherwise (the caller then takes them one by one).
+/// the dense (Ergun, `alpha_g < 0.8`) branch, or all in the dilute (Wen-Yu,
+/// `alpha_g >= 0.8`) branch below `alpha_g Re = 1000`; `None` otherwise (the
+/// caller then takes them one by one). The dense branch is the one of a
+/// fluidized bed's particles (nearly all of the Goldschmidt bed's): taken
+/// one by one there, with a square root and two divisions per lane for the
+/// split, it had been the largest part of the bed's force stage.
 // Lane loops index several arrays side by side.
 #[allow(clippy::needless_range_loop)]
 #[inline(always)]
@@ -124,6 +128,18 @@ pub fn beta_lanes(
     gas: &GasLanes,
     w: [f64; LANES],
 ) -> Option<([f64; LANES], [f64; LANES])> {
+    if gas.alpha.iter().all(|&a| a < 0.8) {
+        // The same operations as `beta`'s dense branch, lane by lane.
+        let (mut b, mut dlog) = ([0.0; LANES], [0.0; LANES]);
+        for k in 0..LANES {
+            let ag = gas.alpha[k];
+            let visc = c.ergun_viscous * (1.0 - ag) * gas.mu[k] / ag;
+            let inert = c.ergun_inertial * gas.rho[k] * w[k];
+            b[k] = visc + inert;
+            dlog[k] = if b[k] > 0.0 { inert / b[k] } else { 0.0 };
+        }
+        return Some((b, dlog));
+    }
     let mut re_g = [0.0; LANES];
     let mut wen_yu = true;
     for k in 0..LANES {
@@ -175,9 +191,9 @@ impl DragLaw for Gidaspow {
         split_isotropic(cc, gas, w, beta, dlog)
     }
 
-    /// The dilute (Wen-Yu) branch of all lanes side by side, split as
-    /// `split_isotropic` in pairs of lanes (the same bits); lanes that mix
-    /// branches go one by one.
+    /// One branch for all lanes, side by side, split as `split_isotropic`
+    /// in pairs of lanes (the same bits); lanes that mix branches go one by
+    /// one.
     #[inline(always)]
     fn resistance_lanes(cc: &ClassConstants, gas: &GasLanes, w: [f64; LANES]) -> ResistanceLanes {
         let Some((beta, dlog)) = beta_lanes(&cc.gidaspow, gas, w) else {
