@@ -321,16 +321,31 @@ const KEEP_WARM: std::time::Duration = std::time::Duration::from_micros(50);
 /// most 50 us of spinning per worker and step; none on one thread.
 /// (Each job is one small heap allocation by `rayon::spawn`, the only one
 /// of a step: ~50 ns, against the microseconds of a wake-up.)
+///
+/// A job that the poll of another runs (the next step's, when steps are
+/// shorter than `KEEP_WARM`) returns at once: the worker is awake already.
+/// Without that, each polling job ran the next step's inside its own frame,
+/// one level deeper per step, and a run of short steps (one particle, a few
+/// microseconds each) overflowed the worker's stack: 34,000 nested frames
+/// after as many steps in `cylflow stress`.
 pub fn keep_warm() {
+    thread_local! {
+        static POLLING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+    }
     for _ in 1..rayon::current_num_threads() {
         rayon::spawn(|| {
+            if POLLING.get() {
+                return;
+            }
+            POLLING.set(true);
             let start = std::time::Instant::now();
             while start.elapsed() < KEEP_WARM {
                 match rayon::yield_now() {
                     Some(rayon::Yield::Idle) => std::hint::spin_loop(),
-                    _ => return,
+                    _ => break,
                 }
             }
+            POLLING.set(false);
         });
     }
 }

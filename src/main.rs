@@ -97,6 +97,19 @@ enum Command {
         #[arg(long, value_name = "KNOB=RUN")]
         reference: Vec<String>,
     },
+    /// The engine's numerical stability stress suite: relaxation at dt /
+    /// tau_p 1e-3 to 1e3, L/d 1 to 20 and rho_p / rho_g 1 to 1e4; free
+    /// tumbling over 1e6 steps; collisions at e and mu 0 to 1 in a dense
+    /// box. Prints a table, each scene against its bound; exits non-zero if
+    /// any fails.
+    Stress {
+        /// The CI-sized variant (fewer steps and particles).
+        #[arg(long)]
+        short: bool,
+        /// Also write OUT/stress.csv and OUT/stress.md.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -147,6 +160,7 @@ fn main() -> ExitCode {
             weight_target,
             reference,
         } => pareto(&dir, &scene, weight_target, &reference),
+        Command::Stress { short, out } => stress(short, out.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -190,6 +204,37 @@ fn bed_report(
         out.display()
     );
     Ok(())
+}
+
+/// `cylflow stress`: runs the suite, prints its table, fails if a scene does.
+fn stress(short: bool, out: Option<&std::path::Path>) -> cylflow::error::Result<()> {
+    use cylflow::report::stress;
+    let rows = stress::run_suite(short)?;
+    print!("{}", stress::markdown(&rows));
+    if let Some(dir) = out {
+        stress::write(dir, &rows)?;
+        println!("written: {0}/stress.csv, {0}/stress.md", dir.display());
+    }
+    let failed: Vec<String> = rows
+        .iter()
+        .filter(|r| !r.pass)
+        .map(|r| {
+            format!(
+                "{} ({}): {} {:.3e} > {:.0e}",
+                r.scene, r.setting, r.measure, r.value, r.bound
+            )
+        })
+        .collect();
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(cylflow::error::Error::Runtime(format!(
+            "stress: {} of {} checks failed: {}",
+            failed.len(),
+            rows.len(),
+            failed.join("; ")
+        )))
+    }
 }
 
 /// `cylflow pareto`: parses the references and prints the front.

@@ -700,7 +700,8 @@ impl Engine {
         }
         if c.wall_stops > 0 {
             line += &format!(
-                "; {} drifts stopped at a wall after {} impacts in one step",
+                "; {} drifts stopped at a wall (still crossing after {} impacts in one step, \
+                 or between the sweep's samples; the velocity into the wall reflected)",
                 c.wall_stops,
                 crate::walls::MAX_HITS_PER_STEP
             );

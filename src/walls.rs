@@ -121,8 +121,10 @@ pub struct WallStats {
     /// Drifts stopped because their path still crossed a wall after
     /// [`MAX_HITS_PER_STEP`] impacts (a deep corner, or a contact the
     /// sampled rotation missed): the particle stays where it is for the
-    /// step and loses its velocity into the wall, so that its centroid
-    /// never leaves the domain. Reported at the end of a run.
+    /// step and its velocity into the wall is reflected with the walls'
+    /// restitution (`v_n -> -e v_n`), so that its centroid never leaves the
+    /// domain and, as at any impact, no energy is gained (none lost at
+    /// e = 1). Reported at the end of a run.
     pub stopped: u64,
     /// The momentum the walls gave the particles (kg m/s): over a run, the
     /// time average of what the walls and plates carry.
@@ -821,12 +823,17 @@ impl WallSet {
         if let Some(n) = crossing {
             // Whatever remains (more impacts than MAX_HITS_PER_STEP, or a
             // contact between the sweep's samples): no drift this step and
-            // no velocity into that wall, so the centroid stays inside.
+            // the velocity into that wall reflected as a frictionless impact
+            // of the walls' restitution would, so the centroid stays inside.
+            // (Removing that velocity instead, as before, took energy out of
+            // elastic scenes: 1.1 % of a box of tumbling L/d 20 rods' in 400
+            // steps, `cylflow stress`.)
             path.d = Vec3::zeros();
             let vn = v.dot(&n);
             if vn > 0.0 {
-                *v -= vn * n;
-                stats.impulse -= (vn / shape.inv_mass) * n;
+                let dv = -(1.0 + law.restitution) * vn * n;
+                *v += dv;
+                stats.impulse += dv / shape.inv_mass;
             }
             stats.stopped += 1;
         }

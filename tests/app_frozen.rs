@@ -380,3 +380,32 @@ fn a_closed_pipe_ends_the_report_quietly() {
         out.status
     );
 }
+
+/// A run of many short steps on two threads (one pellet: a few microseconds
+/// per step) keeps the workers' stacks flat. The pool's keep-warm jobs used
+/// to run the next step's inside their own poll, one frame deeper per step,
+/// until the stack overflowed and the process aborted (exit 134; reproduced
+/// here with 128 KiB worker stacks, and once with the default 2 MiB in
+/// `cylflow stress`). 50,000 steps.
+#[test]
+fn many_short_steps_on_two_threads_do_not_overflow_the_stack() {
+    let dir = case("short_steps", |t| {
+        t.replace("number 60;", "number 1;").replace(
+            "run { endTime 0.1; deltaT 1e-4; writeInterval 0.02; }",
+            "run { endTime 0.5; deltaT 1e-5; writeInterval 0.5; }",
+        )
+    });
+    let out = Command::new(env!("CARGO_BIN_EXE_cylflow"))
+        .args([
+            "run",
+            dir.to_str().unwrap(),
+            "--threads",
+            "2",
+            "--no-progress",
+        ])
+        .env("RUST_MIN_STACK", "131072")
+        .output()
+        .expect("start cylflow");
+    assert!(out.status.success(), "{:?}:\n{}", out.status, text(&out));
+    assert!(text(&out).contains("done at t = 0.5 s"), "{}", text(&out));
+}

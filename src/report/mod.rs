@@ -1,6 +1,8 @@
 //! Reports computed from finished runs: [`bed`], the statistics of fluidized
 //! beds run side by side (cylflow, MPPICFoam, DPMFoam); [`pareto`], run time
-//! against error over the points of a sweep (`scripts/pareto`).
+//! against error over the points of a sweep (`scripts/pareto`); [`stress`],
+//! the engine's numerical stability stress suite (`cylflow stress`).
 
 pub mod bed;
 pub mod pareto;
+pub mod stress;
