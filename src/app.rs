@@ -122,7 +122,17 @@ pub fn check(case: &Path) -> Result<()> {
         .as_ref()
         .map(|m| m.bbox().extent().min())
         .unwrap_or(f64::INFINITY);
-    let dt_p = fluid_dt.map(|dt| dt / props.sub_steps as f64);
+    // A coupled run takes `subSteps` particle steps per fluid step; a frozen
+    // run steps at its own deltaT (`subSteps` is per coupling step, and a
+    // frozen run has none).
+    let (dt_p, step_source) = if coupled != Transport::None {
+        (
+            fluid_dt.map(|dt| dt / props.sub_steps as f64),
+            format!("{} sub-steps", props.sub_steps),
+        )
+    } else {
+        (fluid_dt, "run.deltaT of the frozen gas".to_string())
+    };
     // The smallest cell's edge, for the particles' Courant number.
     let dx_min = engine.mesh.as_ref().map(|m| {
         m.cell_volumes()
@@ -186,9 +196,8 @@ pub fn check(case: &Path) -> Result<()> {
                 )
             });
             println!(
-                "            time step dt_p = {} s ({} sub-steps): dt_p / tau_p = {:.3e}{courant}",
+                "            time step dt_p = {} s ({step_source}): dt_p / tau_p = {:.3e}{courant}",
                 display_time(dt),
-                props.sub_steps,
                 dt / tau
             );
         }

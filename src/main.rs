@@ -90,8 +90,13 @@ enum Command {
         #[arg(long)]
         scene: String,
         /// Errors against dp/W = 1 (a fluidized bed carries its weight).
-        #[arg(long, conflicts_with = "reference")]
+        #[arg(long, conflicts_with_all = ["reference", "correlation"])]
         weight_target: bool,
+        /// Errors against dp/dp_c = 1, dp_c the pressure drop of the named
+        /// correlation (e.g. Ergun for a packed bed), given to bed-report as
+        /// its --weight.
+        #[arg(long, value_name = "NAME", conflicts_with = "reference")]
+        correlation: Option<String>,
         /// KNOB=RUN: the run each point of KNOB is compared with (`*` for
         /// the others); repeat per knob.
         #[arg(long, value_name = "KNOB=RUN")]
@@ -158,8 +163,9 @@ fn main() -> ExitCode {
             dir,
             scene,
             weight_target,
+            correlation,
             reference,
-        } => pareto(&dir, &scene, weight_target, &reference),
+        } => pareto(&dir, &scene, weight_target, correlation, &reference),
         Command::Stress { short, out } => stress(short, out.as_deref()),
     };
     match result {
@@ -242,11 +248,14 @@ fn pareto(
     dir: &std::path::Path,
     scene: &str,
     weight_target: bool,
+    correlation: Option<String>,
     reference: &[String],
 ) -> cylflow::error::Result<()> {
     use cylflow::report::pareto::{Target, report};
     let target = if weight_target {
         Target::Weight
+    } else if let Some(name) = correlation {
+        Target::Correlation(name)
     } else {
         let mut refs = std::collections::BTreeMap::new();
         for r in reference {
@@ -259,7 +268,9 @@ fn pareto(
         }
         if refs.is_empty() {
             return Err(cylflow::error::Error::Runtime(
-                "pareto: give --weight-target or at least one --reference KNOB=RUN".into(),
+                "pareto: give --weight-target, --correlation NAME or at least one --reference \
+                 KNOB=RUN"
+                    .into(),
             ));
         }
         Target::Reference(refs)

@@ -59,7 +59,8 @@ fn check_summarises_the_scene() {
         "{out}"
     );
     // The numbers that decide the time step agree with each other (to the
-    // 4 significant digits printed): dt_p = deltaT / subSteps, dt_p / tau_p.
+    // 4 significant digits printed): a frozen run steps at its deltaT (it
+    // has no coupling step to divide into subSteps), dt_p / tau_p.
     let after = |key: &str| -> f64 {
         let rest = &out[out
             .find(key)
@@ -75,7 +76,8 @@ fn check_summarises_the_scene() {
         after("tau_p = "),
         after("dt_p / tau_p = "),
     );
-    assert_eq!(dt, 1e-4 / 4.0, "{out}");
+    assert_eq!(dt, 1e-4, "{out}");
+    assert!(out.contains("(run.deltaT of the frozen gas)"), "{out}");
     assert!((ratio - dt / tau).abs() <= 1e-3 * ratio, "{out}");
     assert!(
         out.contains("particle Courant v_t dt_p / dx_min = "),

@@ -9,6 +9,9 @@
 //! The error of a point, by [`Target`]:
 //! - [`Target::Weight`]: `|dp/W - 1|`, against the weight a fluidized bed
 //!   carries;
+//! - [`Target::Correlation`]: `|dp/dp_c - 1|`, against a correlation's
+//!   pressure drop dp_c (a packed bed's Ergun), given to bed-report as its
+//!   `--weight`;
 //! - [`Target::Reference`]: the larger of the relative differences of the
 //!   mean particle height and of dp from the knob's reference run (its
 //!   finest value, or the default for knobs without one), so that a setting
@@ -29,6 +32,9 @@ use std::path::Path;
 pub enum Target {
     /// The bed's buoyant weight: dp/W = 1.
     Weight,
+    /// A correlation's pressure drop, by its name (bed-report's `--weight`
+    /// holds its value): dp/dp_c = 1.
+    Correlation(String),
     /// Per knob, the run to compare with (`*` for any other knob).
     Reference(BTreeMap<String, String>),
 }
@@ -113,6 +119,10 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
             Target::Weight => {
                 p.error = (p.dp_over_weight - 1.0).abs();
                 p.reference = "weight".into();
+            }
+            Target::Correlation(name) => {
+                p.error = (p.dp_over_weight - 1.0).abs();
+                p.reference.clone_from(name);
             }
             Target::Reference(refs) => {
                 let r = refs.get(&p.knob).or_else(|| refs.get("*")).ok_or_else(|| {
@@ -238,18 +248,23 @@ fn plot(path: &Path, scene: &str, target: &Target, pts: &[Point]) -> Result<()> 
     let tmp = path.with_extension("tmp.png");
     let fail = |e: String| Error::Runtime(format!("{}: plotting failed: {e}", path.display()));
     let what = match target {
-        Target::Weight => "error |dp/W - 1|",
-        Target::Reference(_) => "error (height, dp) vs the knob's finest",
+        Target::Weight => "error |dp/W - 1|".to_string(),
+        Target::Correlation(name) => format!("error |dp/dp_{name} - 1|"),
+        Target::Reference(_) => "error (height, dp) vs the knob's finest".to_string(),
     };
     {
         let root = BitMapBackend::new(&tmp, (1200, 800)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| fail(e.to_string()))?;
         let mut chart = ChartBuilder::on(&root)
             .caption(
-                format!(
-                    "{scene}: run time against error, one knob at a time \
-                     (below the dashed line: within the seeds' scatter)"
-                ),
+                if floor.is_some() {
+                    format!(
+                        "{scene}: run time against error, one knob at a time \
+                         (below the dashed line: within the seeds' scatter)"
+                    )
+                } else {
+                    format!("{scene}: run time against error, one knob at a time")
+                },
                 ("sans-serif", 24),
             )
             .margin(20)
@@ -260,7 +275,7 @@ fn plot(path: &Path, scene: &str, target: &Target, pts: &[Point]) -> Result<()> 
         chart
             .configure_mesh()
             .x_desc("wall time (s)")
-            .y_desc(what)
+            .y_desc(what.as_str())
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(|e| fail(e.to_string()))?;

@@ -92,14 +92,8 @@ impl Constants {
 #[inline(always)]
 pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
     let ag = gas.alpha;
-    let a_s = 1.0 - ag;
     if ag < 0.8 {
-        // Ergun on the surface-volume diameter Phi d:
-        // K V/alpha_s = V [150 alpha_s mu/(alpha_g (Phi d)^2) + 1.75 rho |u_r| / (Phi d)].
-        let visc = c.ergun_viscous * a_s * gas.mu / ag;
-        let inert = c.ergun_inertial * gas.rho * w;
-        let k = visc + inert;
-        (k, if k > 0.0 { inert / k } else { 0.0 })
+        ergun(c, ag, gas.mu, gas.rho, w)
     } else {
         let re_g = ag * c.d * w * gas.inv_nu;
         // alpha_g^-2.65 (skipped in the dilute limit, where it is exactly 1).
@@ -111,6 +105,16 @@ pub fn beta(c: &Constants, gas: &GasState, w: f64) -> (f64, f64) {
             (c.newton * ag * gas.rho * w * void, 1.0)
         }
     }
+}
+
+/// The dense branch of [`beta`]: Ergun on the surface-volume diameter Phi d,
+/// `K V/alpha_s = V [150 alpha_s mu/(alpha_g (Phi d)^2) + 1.75 rho |u_r| / (Phi d)]`.
+#[inline(always)]
+fn ergun(c: &Constants, ag: f64, mu: f64, rho: f64, w: f64) -> (f64, f64) {
+    let visc = c.ergun_viscous * (1.0 - ag) * mu / ag;
+    let inert = c.ergun_inertial * rho * w;
+    let k = visc + inert;
+    (k, if k > 0.0 { inert / k } else { 0.0 })
 }
 
 /// [`beta`] of `LANES` elements side by side, bit for bit, when all are in
@@ -129,14 +133,9 @@ pub fn beta_lanes(
     w: [f64; LANES],
 ) -> Option<([f64; LANES], [f64; LANES])> {
     if gas.alpha.iter().all(|&a| a < 0.8) {
-        // The same operations as `beta`'s dense branch, lane by lane.
         let (mut b, mut dlog) = ([0.0; LANES], [0.0; LANES]);
         for k in 0..LANES {
-            let ag = gas.alpha[k];
-            let visc = c.ergun_viscous * (1.0 - ag) * gas.mu[k] / ag;
-            let inert = c.ergun_inertial * gas.rho[k] * w[k];
-            b[k] = visc + inert;
-            dlog[k] = if b[k] > 0.0 { inert / b[k] } else { 0.0 };
+            (b[k], dlog[k]) = ergun(c, gas.alpha[k], gas.mu[k], gas.rho[k], w[k]);
         }
         return Some((b, dlog));
     }
