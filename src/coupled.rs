@@ -414,23 +414,11 @@ fn coupled_loop(
                 first = false;
             }
             advance_coupling_step(engine, &gas, &mut imp, props.sub_steps)?;
-            let t_end = engine.time;
-            if control.is_write_time(t_end) {
-                // The solver writes this time after its step: put the
-                // particles and the checkpoint beside its fields.
-                let name = time_name(t_end, control.time_precision);
-                let t0 = Instant::now();
-                out.write(&engine.cloud, t_end, &name)?;
-                crate::output::checkpoint::write(
-                    case,
-                    &name,
-                    &engine.cloud,
-                    &engine.checkpoint_state(),
-                )?;
-                engine.times.output += t0.elapsed();
-            }
             if let Some(p) = progress.as_mut() {
-                p.update(t_end, &format!("{} collisions", engine.counters.collisions));
+                p.update(
+                    engine.time,
+                    &format!("{} collisions", engine.counters.collisions),
+                );
             }
             Ok(())
         })();
@@ -445,6 +433,36 @@ fn coupled_loop(
         let t_pub = Instant::now();
         ex.publish_import()?;
         engine.times.exchange += t_pub.elapsed();
+        let t_end = engine.time;
+        if control.is_write_time(t_end) {
+            // The solver writes this time after its step: put the particles
+            // and the checkpoint beside its fields. Written after the import
+            // is published, while the solver runs its next step (the engine
+            // would wait for it anyway), so that up to one fluid step of the
+            // writing is hidden: all of it on the riser (3000 stalks, a
+            // 9600-cell step), a few ms of the Goldschmidt bed's 0.1 s
+            // writes. The state is the one just published: the next step
+            // starts only after the solver's next export.
+            let name = time_name(t_end, control.time_precision);
+            let t0 = Instant::now();
+            let written = out.write(&engine.cloud, t_end, &name).and_then(|_| {
+                crate::output::checkpoint::write(
+                    case,
+                    &name,
+                    &engine.cloud,
+                    &engine.checkpoint_state(),
+                )
+            });
+            engine.times.output += t0.elapsed();
+            if let Err(e) = written {
+                let msg = format!(
+                    "the particle engine could not write t = {} s: {e}",
+                    crate::times::display_time(t_end)
+                );
+                ex.fail(&msg);
+                return Err(Error::Runtime(msg));
+            }
+        }
     }
     if let Some(p) = &progress {
         p.finish();

@@ -995,3 +995,39 @@ fn killed_engine_stops_the_solver() {
     let times = assert_written_times_readable(&case);
     assert!(times.len() >= 2, "written times {times:?}");
 }
+
+/// A particle output that cannot be written (here the checkpoint's place
+/// in a written time is taken by a directory) stops the coupled run with an
+/// error naming the time and the file, a non-zero exit, and the solver
+/// stopped too (the engine writes while the solver runs its next step, so
+/// it must tell the solver), in seconds, not at a timeout. The earlier
+/// written time stays complete.
+#[test]
+fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
+    let case = column("coupled-unwritable", "0.05", 10, false);
+    // The second written time (the column's fluid step is 1e-3 s).
+    let blocked = case.join("0.02").join("cylflow.state");
+    std::fs::create_dir_all(&blocked).expect("block the checkpoint");
+    let case_arg = case.display().to_string();
+    let started = Instant::now();
+    let out = cylflow(&case, &["run", &case_arg, "--no-progress"])
+        .output()
+        .expect("start cylflow");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "cylflow exited 0:\n{err}");
+    assert!(
+        err.contains("could not write t = 0.02 s") && err.contains("cylflow.state"),
+        "the error does not name the time and the file:\n{err}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(60),
+        "took {:?}",
+        started.elapsed()
+    );
+    let solver_log = log_tail(&case.join("log.cylflowFoam"), 20);
+    assert!(
+        solver_log.contains("could not write t = 0.02 s"),
+        "the solver was not told:\n{solver_log}"
+    );
+    assert!(case.join("0.01").join("cylflow.state").is_file());
+}
