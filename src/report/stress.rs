@@ -61,6 +61,30 @@ pub struct Row {
     pub pass: bool,
 }
 
+impl Row {
+    /// A measurement against its bound: it passes when finite and within.
+    fn check(
+        scene: &'static str,
+        setting: String,
+        steps: u64,
+        particles: usize,
+        measure: &'static str,
+        value: f64,
+        bound: f64,
+    ) -> Row {
+        Row {
+            scene,
+            setting,
+            steps,
+            particles,
+            measure,
+            value,
+            bound,
+            pass: value.is_finite() && value <= bound,
+        }
+    }
+}
+
 const G: f64 = 9.81;
 const RHO_GAS: f64 = 1.2;
 const NU_GAS: f64 = 1.5e-5;
@@ -217,19 +241,18 @@ fn relaxation(aspect: f64, density_ratio: f64, dt_over_tau: f64) -> Result<Row> 
     } else {
         (v, 1e-12, "residual speed (m/s)")
     };
-    Ok(Row {
-        scene: "relaxation",
-        setting: format!(
+    Ok(Row::check(
+        "relaxation",
+        format!(
             "{}, rho_p/rho_g {density_ratio:e}, dt/tau_p {dt_over_tau:e}",
             describe(aspect)
         ),
         steps,
-        particles: 1,
+        1,
         measure,
         value,
         bound,
-        pass: value.is_finite() && value <= bound,
-    })
+    ))
 }
 
 fn tumbling(aspect: f64, steps: u64) -> Result<Vec<Row>> {
@@ -262,15 +285,16 @@ fn tumbling(aspect: f64, steps: u64) -> Result<Vec<Row>> {
     let dl = (momentum(&c) - l0).norm() / l0.norm();
     let setting = format!("{}, spin 2000 rad/s, tumbling 1000 rad/s", describe(aspect));
     let bound = 1e-15 * steps as f64;
-    let row = |measure, value: f64| Row {
-        scene: "free tumbling",
-        setting: setting.clone(),
-        steps,
-        particles: 1,
-        measure,
-        value,
-        bound,
-        pass: value.is_finite() && value <= bound,
+    let row = |measure, value| {
+        Row::check(
+            "free tumbling",
+            setting.clone(),
+            steps,
+            1,
+            measure,
+            value,
+            bound,
+        )
     };
     Ok(vec![
         row("kinetic energy drift", de),
@@ -369,15 +393,16 @@ fn collisions(e: f64, mu: f64, aspect: f64, steps: u64, short: bool) -> Result<V
          {stops} drifts stopped",
         describe(aspect)
     );
-    let row = |measure, value: f64, bound: f64| Row {
-        scene: "collisions",
-        setting: setting.clone(),
-        steps,
-        particles: n,
-        measure,
-        value,
-        bound,
-        pass: value.is_finite() && value <= bound,
+    let row = |measure, value, bound| {
+        Row::check(
+            "collisions",
+            setting.clone(),
+            steps,
+            n,
+            measure,
+            value,
+            bound,
+        )
     };
     let mut rows = vec![
         row("largest energy rise in a step", worst_rise.max(0.0), 1e-12),
