@@ -7,6 +7,7 @@
 //! case for memory locality; real clouds sorted by position do better).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use cylflow::block::ElementBeta;
 use cylflow::coupling::{
     CellFields, CellNeighbours, CouplingSettings, Deposit, ElementData, GasCells, Spreading,
 };
@@ -17,8 +18,8 @@ use rand_xoshiro::Xoshiro256PlusPlus;
 struct Case {
     cell: Vec<u32>,
     volume: Vec<f64>,
-    beta: Vec<f64>,
-    drag: Vec<Vec3>,
+    /// The elements' drag, as the force stage keeps it.
+    drag: Vec<ElementBeta>,
     fluct: Vec<Vec3>,
     cell_volume: Vec<f64>,
     u: Vec<f64>,
@@ -65,9 +66,11 @@ fn case(n_elem: usize) -> Case {
     Case {
         cell,
         volume: vec![1e-9; n_elem],
-        beta: (0..n_elem).map(|_| 1e-5 * (1.0 + r())).collect(),
         drag: (0..n_elem)
-            .map(|_| Vec3::new(r(), r(), r()) * 1e-5)
+            .map(|_| {
+                let beta = 1e-5 * (1.0 + r());
+                ElementBeta::isotropic(beta, Vec3::new(r(), r(), r()) * 1e-5)
+            })
             .collect(),
         fluct: (0..n_elem).map(|_| Vec3::new(r(), r(), r())).collect(),
         cell_volume: vec![1e-6; n_cells],
@@ -103,7 +106,6 @@ fn bench(c: &mut Criterion) {
                         &ElementData {
                             cell: &cs.cell,
                             volume: &cs.volume,
-                            beta: &cs.beta,
                             drag: &cs.drag,
                             fluct: &cs.fluct,
                         },

@@ -34,6 +34,20 @@ pub struct ElementBeta {
 }
 
 impl ElementBeta {
+    /// An element whose drag does not depend on the direction (a sphere, or
+    /// a hand-made element of a test): all three coefficients `beta`, with
+    /// the drag force `drag` it felt.
+    pub fn isotropic(beta: f64, drag: Vec3) -> Self {
+        ElementBeta {
+            par: beta,
+            perp: beta,
+            eff: beta,
+            drag,
+        }
+    }
+}
+
+impl ElementBeta {
     /// The drag tensor `par a a^T + perp (I - a a^T)` for axis `a`.
     pub fn tensor(&self, axis: &Vec3) -> nalgebra::Matrix3<f64> {
         let aa = axis * axis.transpose();

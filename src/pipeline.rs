@@ -209,8 +209,6 @@ pub struct Engine {
     /// part of the checkpoint so that a restart continues bit for bit).
     pub tau_p: Vec<f64>,
     elem_volume: Vec<f64>,
-    elem_beta: Vec<f64>,
-    elem_drag: Vec<Vec3>,
     cell_volumes: Vec<f64>,
 }
 
@@ -471,8 +469,6 @@ impl Engine {
             rel_speed: Vec::new(),
             tau_p: Vec::new(),
             elem_volume: Vec::new(),
-            elem_beta: Vec::new(),
-            elem_drag: Vec::new(),
             cell_volumes,
         };
         e.resize_buffers();
@@ -500,8 +496,6 @@ impl Engine {
         self.seen_eps.resize(n, 0.0);
         self.rel_speed.resize(n, 0.0);
         self.tau_p.resize(n, f64::INFINITY);
-        self.elem_beta.resize(ne, 0.0);
-        self.elem_drag.resize(ne, Vec3::zeros());
         crate::coupling::element_volumes(&self.cloud, &mut self.elem_volume);
         self.forces.prepare(&self.cloud);
     }
@@ -1025,15 +1019,10 @@ impl Engine {
         let start = Instant::now();
         // The drag alone, as the force stage computed it: the gas carries the
         // pressure (or buoyancy) part itself, through -alpha grad p in Eq. 2.
-        let kept = self.forces.elem_beta.iter();
-        for ((drag, beta), b) in self.elem_drag.iter_mut().zip(&mut self.elem_beta).zip(kept) {
-            (*drag, *beta) = (b.drag, b.eff);
-        }
         let elems = ElementData {
             cell: &self.cloud.elem_cell,
             volume: &self.elem_volume,
-            beta: &self.elem_beta,
-            drag: &self.elem_drag,
+            drag: &self.forces.elem_beta,
             fluct: &self.elem_fluct,
         };
         let gas = GasCells {

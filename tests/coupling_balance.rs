@@ -3,6 +3,7 @@
 //! balance, volume fraction integrating to the solid volume, spreading
 //! weights, determinism across thread counts, and input errors.
 
+use cylflow::block::ElementBeta;
 use cylflow::coupling::{
     CellFields, CellNeighbours, CouplingSettings, Deposit, ElementData, GasCells, Spreading,
     element_volumes, momentum_balance,
@@ -101,6 +102,8 @@ struct Case {
     vol_e: Vec<f64>,
     beta: Vec<f64>,
     drag: Vec<Vec3>,
+    /// Both, as the force stage keeps them.
+    kept: Vec<ElementBeta>,
     fluct: Vec<Vec3>,
     v_e: Vec<Vec3>,
     cell_vol: Vec<f64>,
@@ -144,11 +147,17 @@ fn case(seed: u64, drift: Vec3, noise: f64) -> Case {
         fluct.push(up);
         drag.push((uc + up - v) * b);
     }
+    let kept = beta
+        .iter()
+        .zip(&drag)
+        .map(|(&b, &f)| ElementBeta::isotropic(b, f))
+        .collect();
     Case {
         cloud,
         vol_e,
         beta,
         drag,
+        kept,
         fluct,
         v_e,
         cell_vol,
@@ -166,8 +175,7 @@ impl Case {
         ElementData {
             cell: &self.cloud.elem_cell,
             volume: &self.vol_e,
-            beta: &self.beta,
-            drag: &self.drag,
+            drag: &self.kept,
             fluct: &self.fluct,
         }
     }
@@ -359,7 +367,7 @@ fn spreading_weights_and_uniform_fields() {
         })
         .unwrap();
         let ne = cells.len();
-        let zeros = vec![0.0; ne];
+        let no_drag = vec![ElementBeta::default(); ne];
         let z3 = vec![Vec3::zeros(); ne];
         let u = vec![0.0; 3 * cell_vol.len()];
         let kk = vec![0.0; cell_vol.len()];
@@ -368,8 +376,7 @@ fn spreading_weights_and_uniform_fields() {
             &ElementData {
                 cell: cells,
                 volume: vol_e,
-                beta: &zeros,
-                drag: &z3,
+                drag: &no_drag,
                 fluct: &z3,
             },
             &GasCells {

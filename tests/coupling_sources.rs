@@ -4,6 +4,7 @@
 //! the sink no faster than drag can damp the gas (kSp >= -2 Ksl/rho);
 //! positive -> kSu = S_k/rho, epsSu = C3 eps/k S_k/rho.
 
+use cylflow::block::ElementBeta;
 use cylflow::coupling::{CellFields, CouplingSettings, Deposit, ElementData, GasCells};
 use cylflow::state::Vec3;
 
@@ -26,12 +27,11 @@ fn one_cell_nu(elems: &[(f64, Vec3, Vec3)], turbulent: bool, k: f64, nu: f64) ->
     let u = [1.0, 0.0, 0.0];
     let cell = vec![0u32; elems.len()];
     let vol = vec![1e-9; elems.len()];
-    let beta: Vec<f64> = elems.iter().map(|e| e.0).collect();
     let fluct: Vec<Vec3> = elems.iter().map(|e| e.2).collect();
     // The drag each element feels from the gas it saw: beta (U + u' - v).
-    let drag: Vec<Vec3> = elems
+    let drag: Vec<ElementBeta> = elems
         .iter()
-        .map(|(b, v, up)| (Vec3::new(u[0], u[1], u[2]) + up - v) * *b)
+        .map(|(b, v, up)| ElementBeta::isotropic(*b, (Vec3::new(u[0], u[1], u[2]) + up - v) * *b))
         .collect();
     let mut dep = Deposit::new(CouplingSettings {
         rho_gas: 1.2,
@@ -45,7 +45,6 @@ fn one_cell_nu(elems: &[(f64, Vec3, Vec3)], turbulent: bool, k: f64, nu: f64) ->
         &ElementData {
             cell: &cell,
             volume: &vol,
-            beta: &beta,
             drag: &drag,
             fluct: &fluct,
         },

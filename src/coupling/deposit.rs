@@ -71,11 +71,12 @@ pub struct ElementData<'a> {
     pub cell: &'a [u32],
     /// Element volume (m3).
     pub volume: &'a [f64],
-    /// Implicit drag coefficient beta_e (kg/s): F_e = beta_e (u_seen - v_e).
-    pub beta: &'a [f64],
-    /// Drag on the element F_e (N): the part of the hydrodynamic force that
-    /// the gas gets back through Ksl/Us.
-    pub drag: &'a [Vec3],
+    /// The force stage's drag of each element, as it kept it
+    /// (`ForceWorkspace::elem_beta`): `eff`, the implicit coefficient beta_e
+    /// (kg/s) along the relative velocity, F_e = beta_e (u_seen - v_e); and
+    /// `drag`, the force F_e (N), the part of the hydrodynamic force that the
+    /// gas gets back through Ksl/Us. Read in place: no copy per deposit.
+    pub drag: &'a [crate::block::ElementBeta],
     /// Gas velocity fluctuation the element saw (m/s), zero without dispersion.
     pub fluct: &'a [Vec3],
 }
@@ -204,8 +205,8 @@ impl Deposit {
         self.bins.pack(
             |e| ElementRecord {
                 volume: elems.volume[e],
-                beta: elems.beta[e],
-                drag: elems.drag[e],
+                beta: elems.drag[e].eff,
+                drag: elems.drag[e].drag,
                 fluct: elems.fluct[e],
             },
             &mut self.records,
@@ -266,9 +267,8 @@ impl Deposit {
 fn check_lengths(elems: &ElementData, gas: &GasCells, out: &CellFields) -> Result<()> {
     let ne = elems.cell.len();
     let n = gas.volume.len();
-    let checks: [(&str, usize, usize); 15] = [
+    let checks: [(&str, usize, usize); 14] = [
         ("element volume", elems.volume.len(), ne),
-        ("element beta", elems.beta.len(), ne),
         ("element drag", elems.drag.len(), ne),
         ("element fluctuation", elems.fluct.len(), ne),
         ("gas U", gas.u.len(), 3 * n),
