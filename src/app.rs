@@ -57,6 +57,16 @@ fn terminal_velocity(
     (v, c.mass() / k_of(v).max(1e-300))
 }
 
+/// The bounds `cylflow check` sizes the sub-steps by: dt_p / tau_p (the
+/// drag is integrated exactly for a linear law, so any ratio is stable; 0.1
+/// keeps the error of its nonlinearity and of the gas changing over a step
+/// small) and the particle Courant number v_t dt_p / dx_min (at most half a
+/// cell per step, so that the locate walk and the wall sweep stay local).
+/// On the run-time-against-error fronts (README, `scripts/pareto`) the
+/// sub-steps these give (1 for the riser, the Goldschmidt bed and the packed
+/// bed) gave the same answers as more, within the noise.
+const SUB_STEP_BOUNDS: (f64, f64) = (0.1, 0.5);
+
 /// `cylflow check CASE`: validates every input and prints the scene.
 pub fn check(case: &Path) -> Result<()> {
     let (engine, props) = build_engine(case, None, None)?;
@@ -143,6 +153,9 @@ pub fn check(case: &Path) -> Result<()> {
     });
     let mut total_mass = 0.0;
     let mut number_density_sigma = 0.0;
+    // The fewest sub-steps that keep every class within the bounds of
+    // `SUB_STEP_BOUNDS` (coupled runs only).
+    let mut needed_sub_steps = 1usize;
     let volume = engine
         .mesh
         .as_ref()
@@ -201,6 +214,15 @@ pub fn check(case: &Path) -> Result<()> {
                 dt / tau
             );
         }
+        if let (Some(dt), Some(dx), true) = (fluid_dt, dx_min, coupled != Transport::None) {
+            let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
+            let n = (dt / (max_ratio * tau))
+                .max(v_t * dt / (max_courant * dx))
+                .ceil();
+            if n.is_finite() && n >= 1.0 {
+                needed_sub_steps = needed_sub_steps.max(n.min(1e6) as usize);
+            }
+        }
         if let Some(v) = volume {
             let (h, r) = (0.5 * (c.length - c.diameter).max(0.0), 0.5 * c.diameter);
             number_density_sigma +=
@@ -214,6 +236,19 @@ pub fn check(case: &Path) -> Result<()> {
         engine.cloud.n_elements_total(),
         total_mass
     );
+    if coupled != Transport::None && dx_min.is_some() {
+        let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
+        let advice = match needed_sub_steps.cmp(&props.sub_steps) {
+            std::cmp::Ordering::Less => "fewer would do",
+            std::cmp::Ordering::Equal => "as set",
+            std::cmp::Ordering::Greater => "more than set: raise subSteps",
+        };
+        println!(
+            "sub-steps   {} set, {needed_sub_steps} needed for dt_p / tau_p <= {max_ratio} and \
+             particle Courant <= {max_courant} in every class ({advice})",
+            props.sub_steps
+        );
+    }
     if volume.is_some() && number_density_sigma > 0.0 {
         // Kinetic theory: f = n sigma <g> per particle (physics.md), with the
         // domain-mean number density and the mean cross-section of randomly

@@ -676,6 +676,34 @@ fn check_reads_the_coupled_inputs() {
         text.contains("control     deltaT 0.001 s to endTime 0.01 s (10 fluid steps)"),
         "{text}"
     );
+    // The sub-steps the scene needs, from the numbers printed beside them:
+    // dt_p / tau_p <= 0.1 and the particle Courant number <= 0.5 at the
+    // fluid step (dt_p times the set sub-steps), and the advice that follows.
+    let number_after = |key: &str| -> f64 {
+        let rest = &text[text
+            .find(key)
+            .unwrap_or_else(|| panic!("no `{key}`:\n{text}"))
+            + key.len()..];
+        let end = rest.find([' ', ',', '\n']).unwrap_or(rest.len());
+        rest[..end]
+            .parse()
+            .unwrap_or_else(|_| panic!("`{key}` then {rest}"))
+    };
+    let set = number_after("sub-steps   ");
+    let needed = number_after(" set, ");
+    let wanted = (number_after("dt_p / tau_p = ") * set / 0.1)
+        .max(number_after("dt_p / dx_min = ") * set / 0.5)
+        .ceil()
+        .max(1.0);
+    assert_eq!(needed, wanted, "{text}");
+    let advice = if needed < set {
+        "(fewer would do)"
+    } else if needed == set {
+        "(as set)"
+    } else {
+        "(more than set: raise subSteps)"
+    };
+    assert!(text.contains(advice), "{text}");
     let cases: [(&str, &str, &str, &str); 4] = [
         (
             "system/controlDict",
