@@ -61,16 +61,7 @@ fn check_summarises_the_scene() {
     // The numbers that decide the time step agree with each other (to the
     // 4 significant digits printed): a frozen run steps at its deltaT (it
     // has no coupling step to divide into subSteps), dt_p / tau_p.
-    let after = |key: &str| -> f64 {
-        let rest = &out[out
-            .find(key)
-            .unwrap_or_else(|| panic!("no `{key}` in {out}"))
-            + key.len()..];
-        let end = rest.find([' ', ',', '\n']).unwrap_or(rest.len());
-        rest[..end]
-            .parse()
-            .unwrap_or_else(|_| panic!("`{key}` then {rest}"))
-    };
+    let after = |key: &str| common::number_after(&out, key);
     let (dt, tau, ratio) = (
         after("dt_p = "),
         after("tau_p = "),

@@ -679,16 +679,7 @@ fn check_reads_the_coupled_inputs() {
     // The sub-steps the scene needs, from the numbers printed beside them:
     // dt_p / tau_p <= 0.1 and the particle Courant number <= 0.5 at the
     // fluid step (dt_p times the set sub-steps), and the advice that follows.
-    let number_after = |key: &str| -> f64 {
-        let rest = &text[text
-            .find(key)
-            .unwrap_or_else(|| panic!("no `{key}`:\n{text}"))
-            + key.len()..];
-        let end = rest.find([' ', ',', '\n']).unwrap_or(rest.len());
-        rest[..end]
-            .parse()
-            .unwrap_or_else(|_| panic!("`{key}` then {rest}"))
-    };
+    let number_after = |key: &str| common::number_after(&text, key);
     let set = number_after("sub-steps   ");
     let needed = number_after(" set, ");
     let wanted = (number_after("dt_p / tau_p = ") * set / 0.1)

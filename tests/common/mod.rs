@@ -629,3 +629,17 @@ pub fn max_relative_difference(a: &FoamField, b: &FoamField) -> Result<(f64, Str
     };
     Ok((rel, at))
 }
+
+/// The number printed right after the first `key` in a command's output
+/// (up to the next space, comma or line end); panics naming the key and
+/// the output when there is none.
+pub fn number_after(text: &str, key: &str) -> f64 {
+    let at = text
+        .find(key)
+        .unwrap_or_else(|| panic!("no `{key}` in:\n{text}"));
+    let rest = &text[at + key.len()..];
+    let end = rest.find([' ', ',', '\n']).unwrap_or(rest.len());
+    rest[..end]
+        .parse()
+        .unwrap_or_else(|_| panic!("`{key}` then {rest}"))
+}
