@@ -15,7 +15,6 @@ use crate::output::ParticleOutput;
 use crate::pipeline::Engine;
 use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
 use crate::solver_process::{SolverProcess, decomposed_ranks};
-use crate::times::time_name;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -408,7 +407,7 @@ fn coupled_loop(
             if first {
                 if !restarted {
                     engine.time = info.time;
-                    write_output(case, engine, &mut out)?;
+                    write_output(case, engine, &mut out, control.time_precision)?;
                 }
                 progress = Some(Progress::new(info.time, info.end_time, opts.progress));
                 first = false;
@@ -443,18 +442,7 @@ fn coupled_loop(
             // 9600-cell step), a few ms of the Goldschmidt bed's 0.1 s
             // writes. The state is the one just published: the next step
             // starts only after the solver's next export.
-            let name = time_name(t_end, control.time_precision);
-            let t0 = Instant::now();
-            let written = out.write(&engine.cloud, t_end, &name).and_then(|_| {
-                crate::output::checkpoint::write(
-                    case,
-                    &name,
-                    &engine.cloud,
-                    &engine.checkpoint_state(),
-                )
-            });
-            engine.times.output += t0.elapsed();
-            if let Err(e) = written {
+            if let Err(e) = write_output(case, engine, &mut out, control.time_precision) {
                 let msg = format!(
                     "the particle engine could not write t = {} s: {e}",
                     crate::times::display_time(t_end)

@@ -32,7 +32,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     );
     let mut out = ParticleOutput::new(case)?;
     if restart.is_none() {
-        write_output(case, &mut engine, &mut out)?;
+        write_output(case, &mut engine, &mut out, 6)?;
     }
     let mut progress = Progress::new(engine.time, run.end_time, opts.progress);
     // Times are counted in whole steps from the start (no drift from
@@ -47,7 +47,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         engine.step(run.delta_t)?;
         engine.time = (start_step + k) as f64 * run.delta_t;
         if (start_step + k).is_multiple_of(write_every) {
-            write_output(case, &mut engine, &mut out)?;
+            write_output(case, &mut engine, &mut out, 6)?;
         }
         progress.update(engine.time, "");
     }

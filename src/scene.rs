@@ -400,12 +400,20 @@ impl Progress {
     }
 }
 
-/// Writes the VTK file, the pvd and the checkpoint of the current time.
-pub fn write_output(case: &Path, engine: &mut Engine, out: &mut ParticleOutput) -> Result<()> {
+/// Writes the VTK file, the pvd and the checkpoint of the current time,
+/// named with `precision` significant digits (the solver's `timePrecision`
+/// in a coupled run, so that they sit beside its fields).
+pub fn write_output(
+    case: &Path,
+    engine: &mut Engine,
+    out: &mut ParticleOutput,
+    precision: usize,
+) -> Result<()> {
     let t0 = Instant::now();
-    let name = time_name(engine.time, 6);
-    out.write(&engine.cloud, engine.time, &name)?;
-    crate::output::checkpoint::write(case, &name, &engine.cloud, &engine.checkpoint_state())?;
+    let name = time_name(engine.time, precision);
+    let written = out.write(&engine.cloud, engine.time, &name).and_then(|_| {
+        crate::output::checkpoint::write(case, &name, &engine.cloud, &engine.checkpoint_state())
+    });
     engine.times.output += t0.elapsed();
-    Ok(())
+    written.map(|_| ())
 }

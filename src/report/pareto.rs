@@ -114,16 +114,15 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
         .iter()
         .map(|p| (p.name.clone(), (p.dp_over_weight, p.height)))
         .collect();
+    // dp over a known value (the weight, or a correlation's drop) against 1.
+    let ratio = |p: &mut Point, against: &str| {
+        p.error = (p.dp_over_weight - 1.0).abs();
+        p.reference = against.into();
+    };
     for p in &mut pts {
         match target {
-            Target::Weight => {
-                p.error = (p.dp_over_weight - 1.0).abs();
-                p.reference = "weight".into();
-            }
-            Target::Correlation(name) => {
-                p.error = (p.dp_over_weight - 1.0).abs();
-                p.reference.clone_from(name);
-            }
+            Target::Weight => ratio(p, "weight"),
+            Target::Correlation(name) => ratio(p, name),
             Target::Reference(refs) => {
                 let r = refs.get(&p.knob).or_else(|| refs.get("*")).ok_or_else(|| {
                     Error::Runtime(format!("pareto: no --reference for the knob {}", p.knob))
