@@ -40,15 +40,14 @@ pub(crate) fn no_mesh_error(case: &Path, transport: Transport) -> Error {
     )
 }
 
-/// The entries of `system/controlDict` that decide when fields are written
-/// (the rest of the file is the solver's).
+/// The entries of `system/controlDict` that decide where the run starts and
+/// its steps (the rest of the file is the solver's: when it writes and how
+/// it names its times, the engine learns from the solver itself, contract
+/// "Written times").
 #[derive(Clone, Debug)]
 pub(crate) struct ControlDict {
     start_from: String,
     start_time: f64,
-    write_control: String,
-    write_interval: f64,
-    time_precision: usize,
     pub(crate) delta_t: f64,
     pub(crate) end_time: f64,
 }
@@ -124,12 +123,6 @@ impl ControlDict {
                 Some(_) => d.get_as("startTime")?,
                 None => 0.0,
             },
-            write_control: opt("writeControl", "timeStep")?,
-            write_interval: d.get_as("writeInterval")?,
-            time_precision: match d.get("timePrecision") {
-                Some(_) => d.get_as("timePrecision")?,
-                None => 6,
-            },
             delta_t: d.get_as("deltaT")?,
             end_time: d.get_as("endTime")?,
         };
@@ -143,11 +136,7 @@ impl ControlDict {
                 ),
             ));
         }
-        for (key, v) in [
-            ("deltaT", c.delta_t),
-            ("endTime", c.end_time),
-            ("writeInterval", c.write_interval),
-        ] {
+        for (key, v) in [("deltaT", c.delta_t), ("endTime", c.end_time)] {
             if !(v.is_finite() && v > 0.0) {
                 return Err(Error::input(
                     &path,
@@ -156,28 +145,7 @@ impl ControlDict {
                 ));
             }
         }
-        if !["timeStep", "runTime", "adjustableRunTime"].contains(&c.write_control.as_str()) {
-            return Err(Error::input(
-                &path,
-                "writeControl",
-                format!(
-                    "expected timeStep, runTime or adjustableRunTime for a coupled run, found `{}`",
-                    c.write_control
-                ),
-            ));
-        }
         Ok(c)
-    }
-
-    /// Whether the solver writes its fields at `t` (after the step that ends there).
-    fn is_write_time(&self, t: f64) -> bool {
-        let period = if self.write_control == "timeStep" {
-            self.write_interval * self.delta_t
-        } else {
-            self.write_interval
-        };
-        let k = t / period;
-        (k - k.round()).abs() < 1e-6 && k.round() >= 1.0
     }
 }
 
@@ -264,6 +232,24 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         }
         (Err(e), None) => Err(e),
     }
+}
+
+/// The particles and the checkpoint into the solver's time directory `name`,
+/// or the message that both sides stop with.
+fn write_at(
+    case: &Path,
+    engine: &mut Engine,
+    out: &mut ParticleOutput,
+    name: &crate::exchange::header::TimeName,
+) -> std::result::Result<(), String> {
+    name.dir()
+        .and_then(|dir| write_output(case, engine, out, dir))
+        .map_err(|e| {
+            format!(
+                "the particle engine could not write t = {} s: {e}",
+                crate::times::display_time(engine.time)
+            )
+        })
 }
 
 /// Connects once the solver has published its segment (or `mesh.bin`),
@@ -401,18 +387,30 @@ fn coupled_loop(
         if got.is_none() {
             break;
         }
-        let step_result = (|| -> Result<()> {
+        // A failure names its time, and whether the particles failed to
+        // advance or to be written.
+        let step_result = (|| -> std::result::Result<(), String> {
             let (gas, mut imp) = ex.views().expect("an export is pending");
             let info = gas.info;
+            // The particles at the start (not after a restart: they are the
+            // checkpoint's), and wherever the solver wrote its fields.
+            let write_here = if first { !restarted } else { info.written };
             if first {
                 if !restarted {
                     engine.time = info.time;
-                    write_output(case, engine, &mut out, control.time_precision)?;
                 }
                 progress = Some(Progress::new(info.time, info.end_time, opts.progress));
                 first = false;
             }
-            advance_coupling_step(engine, &gas, &mut imp, props.sub_steps)?;
+            if write_here {
+                write_at(case, engine, &mut out, &info.time_name)?;
+            }
+            advance_coupling_step(engine, &gas, &mut imp, props.sub_steps).map_err(|e| {
+                format!(
+                    "the particle engine failed at t = {} s: {e}",
+                    crate::times::display_time(engine.time)
+                )
+            })?;
             if let Some(p) = progress.as_mut() {
                 p.update(
                     engine.time,
@@ -421,35 +419,29 @@ fn coupled_loop(
             }
             Ok(())
         })();
-        if let Err(e) = step_result {
-            let msg = format!(
-                "the particle engine failed at t = {} s: {e}",
-                crate::times::display_time(engine.time)
-            );
+        if let Err(msg) = step_result {
             ex.fail(&msg);
             return Err(Error::Runtime(msg));
         }
         let t_pub = Instant::now();
         ex.publish_import()?;
         engine.times.exchange += t_pub.elapsed();
-        let t_end = engine.time;
-        if control.is_write_time(t_end) {
-            // The solver writes this time after its step: put the particles
-            // and the checkpoint beside its fields. Written after the import
-            // is published, while the solver runs its next step (the engine
-            // would wait for it anyway), so that up to one fluid step of the
-            // writing is hidden: all of it on the riser (3000 stalks, a
-            // 9600-cell step), a few ms of the Goldschmidt bed's 0.1 s
-            // writes. The state is the one just published: the next step
-            // starts only after the solver's next export.
-            if let Err(e) = write_output(case, engine, &mut out, control.time_precision) {
-                let msg = format!(
-                    "the particle engine could not write t = {} s: {e}",
-                    crate::times::display_time(t_end)
-                );
+    }
+    // The end of the last coupling step has no export after it: the solver
+    // said in its done status whether it wrote there.
+    if let Some(w) = ex.written_at_end() {
+        if (w.time - engine.time).abs() <= 1e-9 * control.delta_t.max(w.time.abs()) {
+            if let Err(msg) = write_at(case, engine, &mut out, &w.name) {
                 ex.fail(&msg);
                 return Err(Error::Runtime(msg));
             }
+        } else {
+            eprintln!(
+                "cylflow: warning: the solver wrote its last fields at t = {} s, between two \
+                 coupling steps; the particles are at t = {} s and were not written there",
+                crate::times::display_time(w.time),
+                crate::times::display_time(engine.time)
+            );
         }
     }
     if let Some(p) = &progress {

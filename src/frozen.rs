@@ -5,7 +5,7 @@ use crate::config::CloudProperties;
 use crate::error::{Error, Result};
 use crate::output::ParticleOutput;
 use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
-use crate::times::display_time;
+use crate::times::{display_time, time_name};
 use std::path::Path;
 
 pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
@@ -32,7 +32,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     );
     let mut out = ParticleOutput::new(case)?;
     if restart.is_none() {
-        write_output(case, &mut engine, &mut out, 6)?;
+        let name = time_name(engine.time, 6);
+        write_output(case, &mut engine, &mut out, &name)?;
     }
     let mut progress = Progress::new(engine.time, run.end_time, opts.progress);
     // Times are counted in whole steps from the start (no drift from
@@ -47,7 +48,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         engine.step(run.delta_t)?;
         engine.time = (start_step + k) as f64 * run.delta_t;
         if (start_step + k).is_multiple_of(write_every) {
-            write_output(case, &mut engine, &mut out, 6)?;
+            let name = time_name(engine.time, 6);
+            write_output(case, &mut engine, &mut out, &name)?;
         }
         progress.update(engine.time, "");
     }

@@ -13,7 +13,6 @@ use crate::mesh::Mesh;
 use crate::output::ParticleOutput;
 use crate::pipeline::{Engine, EngineSetup, Outflow};
 use crate::state::{Cloud, Vec3};
-use crate::times::time_name;
 use crate::turbulence::Dispersion;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::io::IsTerminal;
@@ -400,19 +399,18 @@ impl Progress {
     }
 }
 
-/// Writes the VTK file, the pvd and the checkpoint of the current time,
-/// named with `precision` significant digits (the solver's `timePrecision`
-/// in a coupled run, so that they sit beside its fields).
+/// Writes the VTK file, the pvd and the checkpoint of the current time
+/// into the time directory `name` (in a coupled run the solver's own name
+/// of the time it wrote, so that they sit beside its fields).
 pub fn write_output(
     case: &Path,
     engine: &mut Engine,
     out: &mut ParticleOutput,
-    precision: usize,
+    name: &str,
 ) -> Result<()> {
     let t0 = Instant::now();
-    let name = time_name(engine.time, precision);
-    let written = out.write(&engine.cloud, engine.time, &name).and_then(|_| {
-        crate::output::checkpoint::write(case, &name, &engine.cloud, &engine.checkpoint_state())
+    let written = out.write(&engine.cloud, engine.time, name).and_then(|_| {
+        crate::output::checkpoint::write(case, name, &engine.cloud, &engine.checkpoint_state())
     });
     engine.times.output += t0.elapsed();
     written.map(|_| ())

@@ -1050,3 +1050,50 @@ fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
     );
     assert!(case.join("0.01").join("cylflow.state").is_file());
 }
+
+/// The solver alone decides when it writes and how it names its times
+/// (EXCHANGE.md "Written times"): with `adjustableRunTime` and `timeFormat
+/// fixed` (names such as `0.0050`, which C's `%g` would spell `0.005`) the
+/// particles and checkpoints land in exactly the directories the solver
+/// wrote, the last one included. With a write interval that is not a
+/// multiple of the coupling interval the solver says that its times inside
+/// an interval have no particles, and the others have them.
+#[test]
+fn the_particles_are_written_where_and_when_the_solver_writes() {
+    let case = column("coupled-write-times", "0.02", 10, false);
+    let control = case.join("system/controlDict");
+    set_line(&control, "writeControl", "adjustableRunTime");
+    set_line(&control, "writeInterval", "0.005");
+    set_line(&control, "timeFormat", "fixed");
+    set_line(&control, "timePrecision", "4");
+    run_coupled(&case, &[]);
+    let times = written_times(&case);
+    assert_eq!(times, ["0.0050", "0.0100", "0.0150", "0.0200"]);
+    for t in &times {
+        assert!(case.join(t).join("U").is_file(), "no gas fields at {t}");
+        assert_eq!(checkpoint(&case, t).len(), N_PARTICLES, "checkpoint at {t}");
+    }
+    let files = pvd_files(&case);
+    assert_eq!(files.len(), times.len() + 1, "pvd entries {files:?}");
+    for f in &files {
+        assert_vtp_readable(f, N_PARTICLES);
+    }
+
+    // Coupling every 2 steps, writing every 3: particles at 6 and 12 ms.
+    let case = column("coupled-write-inside", "0.012", 3, false);
+    set_line(&case.join("constant/couplingProperties"), "interval", "2");
+    run_coupled(&case, &[]);
+    let times = written_times(&case);
+    assert_eq!(times, ["0.003", "0.006", "0.009", "0.012"]);
+    let with_particles: Vec<&String> = times
+        .iter()
+        .filter(|t| case.join(t).join("cylflow.state").is_file())
+        .collect();
+    assert_eq!(with_particles, ["0.006", "0.012"]);
+    let log = std::fs::read_to_string(case.join("log.cylflowFoam")).expect("solver log");
+    assert!(
+        log.contains("fields written at t = 0.003, inside a coupling interval of 2 steps"),
+        "no warning in the solver log:\n{}",
+        log_tail(&case.join("log.cylflowFoam"), 30)
+    );
+}

@@ -1,6 +1,6 @@
 // The defaults of constant/couplingProperties (EXCHANGE.md, "Roles and
 // names"): the one source of them for both sides. cylflowFoam includes this
-// file as a C++ raw string literal (couplingHook.C), the engine embeds it
+// file as a C++ raw string literal (couplingSettings.C), the engine embeds it
 // with include_str! (src/exchange/settings.rs); both parse the text between
 // the delimiters as an OpenFOAM dictionary, and an entry missing from a
 // case's couplingProperties takes its value from here on both sides.

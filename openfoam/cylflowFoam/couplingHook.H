@@ -4,21 +4,12 @@ Class
 
 Description
     Coupling of cylflowFoam with the particle engine cylflow, as specified by
-    the exchange contract openfoam/EXCHANGE.md (version 1).
+    the exchange contract openfoam/EXCHANGE.md (version 2).
 
-    Configured by constant/couplingProperties:
-    \verbatim
-        transport     shm;        // none | shm | file
-        channel       cylflow;    // shm object /dev/shm/<channel>
-        directory     "coupling"; // file mode only, relative to the case
-        interval      1;          // fluid time steps per coupling step
-        timeout       60;         // seconds to wait for the engine
-        alphaMin      0.3;        // clamp of the imported gas volume fraction
-        rhoGas        1.2;        // gas density (kg/m3)
-    \endverbatim
-    A non-empty environment variable CYLFLOW_CHANNEL overrides channel.
-    Without the file, or with "transport none;", there is no coupling:
-    alpha = 1, Ksl = 0 and all particle sources are zero.
+    Configured by constant/couplingProperties (couplingSettings; its
+    entries and their defaults are couplingDefaults.H). Without the file, or
+    with "transport none;", there is no coupling: alpha = 1, Ksl = 0 and all
+    particle sources are zero.
 
     Each coupling step the hook gathers U, p, grad(p), k, epsilon and nu in
     global cell order on the master (through cellProcAddressing in a
@@ -49,6 +40,10 @@ Description
     switch is not an entry of couplingProperties, whose entries the engine
     checks against the contract.
 
+    The parts: the settings (couplingSettings), the cell order of the
+    exchange (globalCellOrder), the transport (exchangeTransport: the shared
+    segment or the files); this class is the coupling step itself.
+
 SourceFiles
     couplingHook.C
 
@@ -58,14 +53,16 @@ SourceFiles
 #define couplingHook_H
 
 #include "volFields.H"
-#include "globalIndex.H"
 #include "fvOptions.H"
 #include "turbulenceModel.H"
+#include "couplingSettings.H"
+#include "globalCellOrder.H"
+#include "exchangeTransport.H"
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
-#include <vector>
 
 // * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * * //
 
@@ -79,23 +76,11 @@ public:
     //- Runtime type information (for the debug switch)
     ClassName("couplingHook");
 
-    //- Transport of the exchange
-    enum class transportType { none, shm, file };
-
 
 private:
 
     //- Outcome of a wait or check on the master, broadcast to all ranks
     enum outcome : label { proceed = 0, peerDone = 1, failed = 2 };
-
-    //- State of the engine as seen in the header or engine.status
-    struct peerState
-    {
-        std::uint32_t status;
-        std::uint32_t pid;
-        std::string hostname;
-        std::string message;
-    };
 
 
     //- A reading of the wall clock (steady) and this thread's CPU clock,
@@ -133,21 +118,7 @@ private:
         const fvMesh& mesh_;
 
         //- Settings (constant/couplingProperties)
-        struct settings
-        {
-            transportType transport;
-            word channel;
-            fileName directory;
-            label interval;
-            scalar timeout;
-            scalar alphaMin;
-            scalar rhoGas;
-            //- Coupled cell velocity from the face fluxes (true) or
-            //  pisoFoam's momentum correction (false): `cellVelocity`
-            bool fluxVelocity;
-        };
-
-        const settings settings_;
+        const couplingSettings settings_;
 
         // Imported fields, held fixed over a coupling interval (alpha:
         // interpolated across it, see alphaStart_)
@@ -185,18 +156,10 @@ private:
             const bool restarted_;
             label imports_;
 
-        // Global cell order
+        //- The exchange's cell order (when coupled)
+        std::unique_ptr<globalCellOrder> cells_;
 
-            //- Offsets of the ranks' cells in processor order
-            globalIndex procCells_;
-
-            //- Master: global cell index of each cell in processor order
-            labelList procToGlobal_;
-
-            //- Global cell count
-            label nGlobal_;
-
-        // Transport state (master only)
+        // Exchange state
 
             //- Coupling steps done
             label couplingIndex_;
@@ -204,30 +167,20 @@ private:
             //- Status done written, resources released
             bool finished_;
 
-            //- Host name of this process
-            std::string hostname_;
+            //- The solver wrote its fields at the end of the coupling step
+            //  just done, into writtenName_ (told with the next export, or
+            //  with the done status: EXCHANGE.md "Written times")
+            bool written_;
+            word writtenName_;
 
-            //- Header of this side (file transport; template of the files)
-            std::vector<unsigned char> header_;
+            //- Warned that a write inside a coupling interval has no particles
+            bool warnedInterior_;
 
-            //- Directory of the file transport
-            fileName directory_;
+            //- Master: the shared segment or the files
+            std::unique_ptr<exchangeTransport> transport_;
 
-            //- Shared memory segment
-            std::string shmName_;
-            unsigned char* segment_;
-            std::size_t segmentBytes_;
-
-            //- Export block (file transport)
-            std::vector<double> exportBuffer_;
-
-            //- Last import file read (file transport), kept for its memory
-            std::vector<unsigned char> importBytes_;
-
-            //- Master: global-order buffers of a decomposed run, kept for
-            //  their memory
-            mutable List<scalar> scalarBuffer_;
-            mutable List<vector> vectorBuffer_;
+            //- The header's flags bit 0 (turbulent) of this run
+            std::uint32_t flags_;
 
             //- Is the turbulence model not laminar? (-1: not known yet)
             int turbulent_;
@@ -238,39 +191,12 @@ private:
 
     // Private Member Functions
 
-        //- Read constant/couplingProperties (none if absent)
-        static settings readSettings(const fvMesh& mesh);
-
         //- IOobject of an imported field: read and written when coupled
         IOobject importIO(const word& name) const;
-
-        //- Read the global cell order of a decomposed run
-        void readAddressing();
 
         //- The current fluid step's place in its coupling interval, 1 for
         //  the step that exchanges, up to interval
         label stepInInterval() const;
-
-        //- The master's global-order buffer of a decomposed run
-        List<scalar>& globalBuffer(const scalar*) const
-        {
-            return scalarBuffer_;
-        }
-
-        List<vector>& globalBuffer(const vector*) const
-        {
-            return vectorBuffer_;
-        }
-
-        //- Gather a local field into a global-order array of doubles
-        //  (master only; nullptr elsewhere). Serial: a plain copy.
-        template<class Type>
-        void gatherGlobal(const UList<Type>& local, double* dst) const;
-
-        //- Scatter a global-order array of doubles (master) to the ranks
-        //  of a decomposed run (serial: checkImport copies)
-        template<class Type>
-        void scatterGlobal(const double* src, UList<Type>& local) const;
 
         //- Read both clocks
         static clockReading readClocks();
@@ -287,19 +213,8 @@ private:
         //- Master: log the timing summary
         void reportTiming() const;
 
-        //- Master: create the shared segment or the directory, publish the
-        //  static block; returns an error message or empty
-        std::string openTransport(const double* staticBlock);
-
         //- Master: publish the export block of the current coupling step
         std::string publishExport();
-
-        //- Master: wait for the import of the current coupling step
-        outcome waitForImport(std::string& message);
-
-        //- Master: the import block, in the segment (shm) or in the file
-        //  read into importBytes_ (file); error message or empty
-        std::string readImport(const double*& importBlock);
 
         //- Master: check the imported arrays; error message or empty.
         //  With copyTo (serial: the 7 imported fields' storage), each array
@@ -310,9 +225,6 @@ private:
             double* const* copyTo
         ) const;
 
-        //- Master: read the engine's status, pid, host and message
-        bool readPeer(peerState& peer) const;
-
         //- Master: write this side's status (and message)
         void setStatus
         (
@@ -320,14 +232,11 @@ private:
             const std::string& message = std::string()
         );
 
-        //- Master: unmap and unlink the segment
+        //- Master: release the transport
         void closeTransport();
 
         //- All ranks: broadcast the master's outcome, stop on failure
         outcome agree(outcome result, const std::string& message);
-
-        //- Path of a file of the file transport
-        std::string filePath(const std::string& name) const;
 
 
 public:
@@ -354,7 +263,7 @@ public:
         //- Is the solver coupled to the engine?
         bool active() const
         {
-            return settings_.transport != transportType::none;
+            return settings_.transport != couplingTransport::none;
         }
 
         //- Is the coupled cell velocity reconstructed from the face fluxes
@@ -413,6 +322,10 @@ public:
         //  this step, linear in time between the interval's start and its
         //  end, then afterUpdate (the solver's alpha-weighted fluxes)
         void interpolateAlpha(const std::function<void()>& afterUpdate);
+
+        //- After runTime.write(): note whether this step's fields were
+        //  written, for the engine to write its particles there
+        void noteWrite();
 
         //- End of the run: status done, release the transport
         void end();

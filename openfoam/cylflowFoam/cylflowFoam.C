@@ -123,6 +123,7 @@ int main(int argc, char *argv[])
         turbulence->correct();
 
         runTime.write();
+        coupling.noteWrite();
 
         runTime.printExecutionTime(Info);
     }

@@ -1,4 +1,5 @@
 #include "exchangeIO.H"
+#include "OStringStream.H"
 
 #include <algorithm>
 #include <cerrno>
@@ -203,6 +204,21 @@ std::string thisHost()
     ::gethostname(name, sizeof(name) - 1);
     return std::string(name);
 }
+
+std::string str(const double x)
+{
+    OStringStream os;
+    os.precision(17);
+    os << x;
+    return os.str();
+}
+
+
+std::string str(const std::uint64_t x)
+{
+    return std::to_string(x);
+}
+
 
 } // End namespace cylflowExchange
 } // End namespace Foam

@@ -144,6 +144,10 @@ std::string getText
     const std::size_t bytes
 );
 
+//- A number for the messages (17 significant digits)
+std::string str(const double x);
+std::string str(const std::uint64_t x);
+
 //- what + ": " + strerror(errno)
 std::string errnoText(const std::string& what);
 

@@ -188,6 +188,11 @@ impl Files {
         })
     }
 
+    /// `solver.status` (`None` before the solver wrote one).
+    pub fn status_header(&self) -> Result<Option<Header>> {
+        read_status_file(&self.dir.join(SOLVER_STATUS_FILE))
+    }
+
     /// The solver's message from `solver.status`.
     pub fn peer_message(&self) -> String {
         match read_status_file(&self.dir.join(SOLVER_STATUS_FILE)) {

@@ -1,4 +1,4 @@
-//! The 512-byte header and the block layout of `openfoam/EXCHANGE.md` (v1).
+//! The 512-byte header and the block layout of `openfoam/EXCHANGE.md` (v2).
 //!
 //! The header is a `#[repr(C)]` plain-old-data struct whose field offsets are
 //! the contract's table (checked by `tests/exchange_contract.rs` through
@@ -17,7 +17,7 @@ compile_error!("the exchange contract is little-endian; a big-endian port must b
 /// `magic`: the first 8 bytes of every segment and file.
 pub const MAGIC: [u8; 8] = *b"CYLFLOW\0";
 /// The contract version this module implements.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 /// Size of the header in bytes.
 pub const HEADER_BYTES: usize = 512;
 
@@ -31,6 +31,12 @@ pub mod status {
 
 /// Bit 0 of `flags`: k and epsilon are meaningful (turbulent gas).
 pub const FLAG_TURBULENT: u32 = 1;
+/// Bit 1 of `flags`: the solver wrote its fields at the header's `time`, the
+/// directory `time_name` (contract, "Written times").
+pub const FLAG_WRITTEN: u32 = 2;
+
+/// Bytes of the `message` field.
+pub const MESSAGE_BYTES: usize = 208;
 
 /// The header exactly as laid out in the contract.
 ///
@@ -60,7 +66,8 @@ pub struct Header {
     pub total_bytes: u64,
     pub hostname: [u8; 64],
     pub engine_hostname: [u8; 64],
-    pub message: [u8; 240],
+    pub message: [u8; MESSAGE_BYTES],
+    pub time_name: [u8; 32],
     pub end_time: f64,
 }
 
@@ -78,6 +85,7 @@ pub mod offsets {
     pub const HOSTNAME: usize = offset_of!(Header, hostname);
     pub const ENGINE_HOSTNAME: usize = offset_of!(Header, engine_hostname);
     pub const MESSAGE: usize = offset_of!(Header, message);
+    pub const TIME_NAME: usize = offset_of!(Header, time_name);
 }
 
 /// One header field: its contract name, byte offset and size.
@@ -92,7 +100,7 @@ pub struct Field {
 /// distance to the next offset), so that `tests/exchange_contract.rs` can
 /// check them against EXCHANGE.md's table and cylflowFoam's
 /// `exchangeLayout.H` without a third copy of the numbers here.
-pub const FIELDS: [Field; 25] = {
+pub const FIELDS: [Field; 26] = {
     use std::mem::offset_of;
     macro_rules! offsets {
         ($($f:ident),* $(,)?) => { [$((stringify!($f), offset_of!(Header, $f))),*] };
@@ -122,13 +130,14 @@ pub const FIELDS: [Field; 25] = {
         hostname,
         engine_hostname,
         message,
+        time_name,
         end_time,
     );
     let mut out = [Field {
         name: "",
         offset: 0,
         bytes: 0,
-    }; 25];
+    }; 26];
     let mut i = 0;
     while i < at.len() {
         let next = if i + 1 < at.len() {
@@ -364,6 +373,50 @@ impl Header {
     pub fn message_text(&self) -> String {
         c_text(&self.message)
     }
+
+    /// The time the solver wrote its fields at, when `flags` bit 1 says it
+    /// did (contract, "Written times").
+    pub fn written(&self) -> Option<WrittenTime> {
+        (self.flags & FLAG_WRITTEN != 0).then(|| WrittenTime {
+            time: self.time,
+            name: TimeName(self.time_name),
+        })
+    }
+}
+
+/// A time directory's name as the solver spells it (`Time::timeName`: its
+/// `timeFormat` and `timePrecision`), NUL-terminated in 32 bytes.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub struct TimeName(pub [u8; 32]);
+
+impl TimeName {
+    /// The name, or an error when it cannot be a directory of the case
+    /// (empty, not UTF-8, a path, `.` or `..`): the engine would write its
+    /// particles somewhere else than the solver's fields.
+    pub fn dir(&self) -> Result<&str> {
+        let end = self.0.iter().position(|&b| b == 0).unwrap_or(self.0.len());
+        match std::str::from_utf8(&self.0[..end]) {
+            Ok(n) if !n.is_empty() && !n.contains('/') && n != "." && n != ".." => Ok(n),
+            _ => Err(Error::Coupling(format!(
+                "exchange header: field time_name is `{}`, expected the name of a time \
+                 directory",
+                String::from_utf8_lossy(&self.0[..end])
+            ))),
+        }
+    }
+}
+
+impl std::fmt::Debug for TimeName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "TimeName({:?})", c_text(&self.0))
+    }
+}
+
+/// A time the solver wrote its fields at, and its directory.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WrittenTime {
+    pub time: f64,
+    pub name: TimeName,
 }
 
 /// The most cells whose segment (`512 + 184 n` bytes) stays below
@@ -455,9 +508,12 @@ mod tests {
     #[test]
     fn mismatches_name_the_field_and_both_values() {
         let mut h = Header::for_segment(10);
-        h.version = 2;
+        h.version = VERSION + 1;
         let e = h.check_identity("seg").unwrap_err().to_string();
-        assert!(e.contains("version is 2, expected 1"), "{e}");
+        assert!(
+            e.contains(&format!("version is {}, expected {VERSION}", VERSION + 1)),
+            "{e}"
+        );
         let h = Header::for_segment(10);
         let e = h.check_segment("seg", 100).unwrap_err().to_string();
         assert!(

@@ -1,5 +1,5 @@
 //! The engine side of the cylflow exchange contract (`openfoam/EXCHANGE.md`,
-//! version 1): shared-memory and file transports behind one [`Exchange`].
+//! version 2): shared-memory and file transports behind one [`Exchange`].
 //!
 //! One coupling step, as the pipeline calls it:
 //!
@@ -69,6 +69,12 @@ pub struct StepInfo {
     pub turbulent: bool,
     /// The solver's endTime (s).
     pub end_time: f64,
+    /// The solver's name of `time` (its time directory).
+    pub time_name: header::TimeName,
+    /// Whether the solver wrote its fields at `time`, the end of the coupling
+    /// step before (`flags` bit 1): the particles are to be written there,
+    /// before they advance.
+    pub written: bool,
 }
 
 impl StepInfo {
@@ -83,6 +89,8 @@ impl StepInfo {
             rho_gas: h.rho_gas,
             turbulent: h.flags & FLAG_TURBULENT != 0,
             end_time: h.end_time,
+            time_name: header::TimeName(h.time_name),
+            written: h.flags & header::FLAG_WRITTEN != 0,
         }
     }
 }
@@ -229,6 +237,8 @@ pub struct Exchange {
     seq: u64,
     info: Option<StepInfo>,
     phase: Phase,
+    /// What the solver's last header said it wrote, once it is done.
+    written_at_end: Option<header::WrittenTime>,
 }
 
 impl Exchange {
@@ -270,6 +280,7 @@ impl Exchange {
             seq: 0,
             info: None,
             phase: Phase::Idle,
+            written_at_end: None,
         })
     }
 
@@ -403,6 +414,11 @@ impl Exchange {
             Ok(Err(Stop::PeerDone)) => {
                 self.phase = Phase::PeerDone;
                 self.info = None;
+                // Stored before the done status (contract, "Written times").
+                self.written_at_end = match &self.backend {
+                    Backend::Shm(s) => s.header().written(),
+                    Backend::File(f) => f.status_header()?.and_then(|h| h.written()),
+                };
                 Ok(None)
             }
             Err(e) => {
@@ -410,6 +426,13 @@ impl Exchange {
                 Err(e)
             }
         }
+    }
+
+    /// The time the solver wrote at the end of its last coupling step, once
+    /// [`wait_export`](Self::wait_export) has found it done: the engine
+    /// writes its particles there (contract, "Written times").
+    pub fn written_at_end(&self) -> Option<header::WrittenTime> {
+        self.written_at_end
     }
 
     /// The pending export (after [`wait_export`](Self::wait_export) returned

@@ -173,7 +173,7 @@ impl Shm {
     /// Stores our `message` (if any) then release-stores `engine_status`.
     pub fn set_status(&self, st: u32, message: &str) {
         if st == status::ERROR {
-            let mut m = [0u8; 240];
+            let mut m = [0u8; header::MESSAGE_BYTES];
             header::set_c_text(&mut m, message);
             // SAFETY: the failing side owns `message`; in bounds.
             unsafe { write_at(&self.map, offsets::MESSAGE, m) };
@@ -198,7 +198,7 @@ impl Shm {
     /// The solver's `message` (read after observing `solver_status = 3`).
     pub fn peer_message(&self) -> String {
         // SAFETY: in bounds; written before the status store we observed.
-        let m: [u8; 240] = unsafe { read_at(&self.map, offsets::MESSAGE) };
+        let m: [u8; header::MESSAGE_BYTES] = unsafe { read_at(&self.map, offsets::MESSAGE) };
         header::c_text(&m)
     }
 

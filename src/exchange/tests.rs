@@ -141,7 +141,7 @@ impl FakeShm {
     }
 
     fn set_status(&self, st: u32, msg: &str) {
-        header::set_c_text(self.bytes(offsets::MESSAGE, 240), msg);
+        header::set_c_text(self.bytes(offsets::MESSAGE, header::MESSAGE_BYTES), msg);
         self.u32(offsets::SOLVER_STATUS)
             .store(st, Ordering::Release);
     }
@@ -264,7 +264,10 @@ fn shm_import_starts_as_no_particles() {
     imp.check().expect("the no-particle state is valid");
     ex.fail("unit test over");
     assert_eq!(fake.engine_status(), status::ERROR);
-    let m: [u8; 240] = fake.bytes(offsets::MESSAGE, 240).try_into().expect("240");
+    let m: [u8; header::MESSAGE_BYTES] = fake
+        .bytes(offsets::MESSAGE, header::MESSAGE_BYTES)
+        .try_into()
+        .expect("the message field");
     assert_eq!(header::c_text(&m), "unit test over");
 }
 
