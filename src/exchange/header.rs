@@ -377,7 +377,7 @@ impl Header {
     /// The time the solver wrote its fields at, when `flags` bit 1 says it
     /// did (contract, "Written times").
     pub fn written(&self) -> Option<WrittenTime> {
-        (self.flags & FLAG_WRITTEN != 0).then(|| WrittenTime {
+        (self.flags & FLAG_WRITTEN != 0).then_some(WrittenTime {
             time: self.time,
             name: TimeName(self.time_name),
         })
