@@ -111,8 +111,8 @@ fn scene(threads: usize) -> (rayon::ThreadPool, Engine) {
     );
     setup.plates = plates;
     let mut e = Engine::new(setup).unwrap();
-    e.packing = Some(packing);
-    e.keep_element_forces = false;
+    e.stages.packing = Some(packing);
+    e.options.keep_element_forces = false;
     pool.install(|| {
         for _ in 0..WARM_UP {
             e.step(DT).expect("warm-up step");
@@ -132,15 +132,15 @@ fn main() {
     );
     for threads in [1usize, 2] {
         let (pool, mut e) = scene(threads);
-        let warm = e.cloud.clone();
-        let (step0, time0) = (e.step, e.time);
+        let warm = e.state.cloud.clone();
+        let clock0 = e.state.clock;
         let steps = (N * STEPS) as f64;
         let mut totals = Vec::with_capacity(blocks);
         let mut best = [f64::INFINITY; 6];
         for _ in 0..blocks {
-            e.cloud.clone_from(&warm);
-            (e.step, e.time) = (step0, time0);
-            let before = e.times;
+            e.state.cloud.clone_from(&warm);
+            e.state.clock = clock0;
+            let before = e.report.times;
             let t0 = Instant::now();
             pool.install(|| {
                 for _ in 0..STEPS {
@@ -150,15 +150,15 @@ fn main() {
             totals.push(t0.elapsed().as_secs_f64());
             let per = |a: Duration, b: Duration| (a - b).as_secs_f64() * 1e9 / steps;
             let now = [
-                per(e.times.locate, before.locate),
+                per(e.report.times.locate, before.locate),
                 per(
-                    e.times.forces + e.times.gather,
+                    e.report.times.forces + e.report.times.gather,
                     before.forces + before.gather,
                 ),
-                per(e.times.integrate, before.integrate),
-                per(e.times.collide, before.collide),
-                per(e.times.packing, before.packing),
-                per(e.times.walls, before.walls),
+                per(e.report.times.integrate, before.integrate),
+                per(e.report.times.collide, before.collide),
+                per(e.report.times.packing, before.packing),
+                per(e.report.times.walls, before.walls),
             ];
             for (b, x) in best.iter_mut().zip(now) {
                 *b = b.min(x);

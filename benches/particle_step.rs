@@ -57,7 +57,7 @@ fn bench(c: &mut Criterion) {
                             // (untimed), so that every size measures the
                             // same scene (see the module docs).
                             if since_reset == RESET_STEPS {
-                                e.cloud.clone_from(&initial);
+                                e.state.cloud.clone_from(&initial);
                                 since_reset = 0;
                             }
                             since_reset += 1;
@@ -71,12 +71,12 @@ fn bench(c: &mut Criterion) {
             });
             // The engine's own stage timers over all steps of this size
             // (warm-up included): the shares are what to optimise next.
-            if e.counters.steps > 0 {
+            if e.report.counters.steps > 0 {
                 eprintln!(
                     "{threads} thread(s), {n} cylinders, {} steps, {} wall hits:\n{}",
-                    e.counters.steps,
-                    e.counters.wall_hits,
-                    e.times.report()
+                    e.report.counters.steps,
+                    e.report.counters.wall_hits,
+                    e.report.times.report()
                 );
             }
         }

@@ -41,8 +41,8 @@ fn main() {
             let mut totals = Vec::with_capacity(blocks);
             let mut stage_best = [f64::INFINITY; 4];
             for _ in 0..blocks {
-                e.cloud.clone_from(&initial);
-                let before = e.times;
+                e.state.cloud.clone_from(&initial);
+                let before = e.report.times;
                 let t0 = Instant::now();
                 pool.install(|| {
                     for _ in 0..STEPS {
@@ -52,13 +52,13 @@ fn main() {
                 totals.push(t0.elapsed().as_secs_f64());
                 let per = |a: Duration, b: Duration| (a - b).as_secs_f64() * 1e9 / elements;
                 let now = [
-                    per(e.times.locate, before.locate),
+                    per(e.report.times.locate, before.locate),
                     per(
-                        e.times.forces + e.times.gather,
+                        e.report.times.forces + e.report.times.gather,
                         before.forces + before.gather,
                     ),
-                    per(e.times.integrate, before.integrate),
-                    per(e.times.walls, before.walls),
+                    per(e.report.times.integrate, before.integrate),
+                    per(e.report.times.walls, before.walls),
                 ];
                 for (b, x) in stage_best.iter_mut().zip(now) {
                     *b = b.min(x);

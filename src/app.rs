@@ -71,9 +71,9 @@ const SUB_STEP_BOUNDS: (f64, f64) = (0.1, 0.5);
 pub fn check(case: &Path) -> Result<()> {
     let (engine, props) = build_engine(case, None, None)?;
     let coupled = crate::coupled::transport_of(case)?;
-    let gp = engine.gas_props;
+    let gp = engine.stages.gas_props;
     println!("case        {}", case.display());
-    match &engine.mesh {
+    match &engine.stages.mesh {
         Some(m) => {
             let walls = m.wall_faces().count();
             let b = m.bbox();
@@ -109,7 +109,7 @@ pub fn check(case: &Path) -> Result<()> {
         // that both sides must share.
         let control = crate::coupled::ControlDict::read(case)?;
         fluid_dt = Some(control.delta_t);
-        if engine.mesh.is_none() {
+        if engine.stages.mesh.is_none() {
             return Err(crate::coupled::no_mesh_error(case, coupled));
         }
         println!(
@@ -128,6 +128,7 @@ pub fn check(case: &Path) -> Result<()> {
     let mu = gp.rho * gp.nu;
     let g = props.gravity().norm();
     let l_min = engine
+        .stages
         .mesh
         .as_ref()
         .map(|m| m.bbox().extent().min())
@@ -144,7 +145,7 @@ pub fn check(case: &Path) -> Result<()> {
         (fluid_dt, "run.deltaT of the frozen gas".to_string())
     };
     // The smallest cell's edge, for the particles' Courant number.
-    let dx_min = engine.mesh.as_ref().map(|m| {
+    let dx_min = engine.stages.mesh.as_ref().map(|m| {
         m.cell_volumes()
             .iter()
             .copied()
@@ -157,11 +158,13 @@ pub fn check(case: &Path) -> Result<()> {
     // `SUB_STEP_BOUNDS` (coupled runs only).
     let mut needed_sub_steps = 1usize;
     let volume = engine
+        .stages
         .mesh
         .as_ref()
         .map(|m| m.cell_volumes().iter().sum::<f64>());
-    for (ci, c) in engine.cloud.classes.iter().enumerate() {
+    for (ci, c) in engine.state.cloud.classes.iter().enumerate() {
         let n = engine
+            .state
             .cloud
             .class
             .iter()
@@ -231,9 +234,9 @@ pub fn check(case: &Path) -> Result<()> {
     }
     println!(
         "particles   {} {}, {} elements, total mass {:.4e} kg",
-        engine.cloud.len(),
-        engine.cloud.noun(),
-        engine.cloud.n_elements_total(),
+        engine.state.cloud.len(),
+        engine.state.cloud.noun(),
+        engine.state.cloud.n_elements_total(),
         total_mass
     );
     if coupled != Transport::None && dx_min.is_some() {
@@ -260,24 +263,26 @@ pub fn check(case: &Path) -> Result<()> {
         );
     }
     let stages = [
-        ("locate", engine.mesh.is_some()),
+        ("locate", engine.stages.mesh.is_some()),
         ("gather", true),
         ("forces", true),
         ("integrate", true),
         (
             "collide",
-            props.collisions.collision_model != CollisionModel::None && engine.cloud.len() > 1,
+            props.collisions.collision_model != CollisionModel::None
+                && engine.state.cloud.len() > 1,
         ),
-        ("packing", engine.packing.is_some()),
-        ("walls", !engine.walls.is_empty()),
+        ("packing", engine.stages.packing.is_some()),
+        ("walls", !engine.stages.walls.is_empty()),
         (
             "turbulence",
-            !matches!(engine.dispersion, Dispersion::None(_)),
+            !matches!(engine.stages.dispersion, Dispersion::None(_)),
         ),
         ("deposit", coupled != Transport::None),
     ];
-    if let Some(p) = &engine.packing {
+    if let Some(p) = &engine.stages.packing {
         let rho_max = engine
+            .state
             .cloud
             .classes
             .iter()

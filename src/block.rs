@@ -336,6 +336,14 @@ const KEEP_WARM: std::time::Duration = std::time::Duration::from_micros(50);
 /// (Each job is one small heap allocation by `rayon::spawn`, the only one
 /// of a step: ~50 ns, against the microseconds of a wake-up.)
 ///
+/// Measured again on the one scheduler (`crate::pipeline`'s plan of
+/// passes; best and median of the benches' blocks, 2 threads, the same
+/// binaries with and without it run in turn): the dense bed (`cargo bench
+/// --bench dense_bed`, 24,750 beads, four parallel passes per step) best
+/// 5.06 against 4.38 M particle-steps/s, median 3.79 against 3.63 (5 runs
+/// each); the resting scene of 1e3 cylinders (`step_best`) within noise
+/// (17.9 against 17.4 M element-steps/s, 3 runs each). So it stays.
+///
 /// A job that the poll of another runs (the next step's, when steps are
 /// shorter than `KEEP_WARM`) returns at once: the worker is awake already.
 /// Without that, each polling job ran the next step's inside its own frame,

@@ -172,10 +172,10 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         ..Default::default()
     };
     let (mut engine, props) = build_engine(case, Some(coupling), restart.as_deref())?;
-    if engine.mesh.is_none() {
+    if engine.stages.mesh.is_none() {
         return Err(no_mesh_error(case, settings.transport));
     }
-    engine.gas_props.rho = settings.rho_gas;
+    engine.stages.gas_props.rho = settings.rho_gas;
 
     let mut solver = if opts.attach {
         None
@@ -247,7 +247,7 @@ fn write_at(
         .map_err(|e| {
             format!(
                 "the particle engine could not write t = {} s: {e}",
-                crate::times::display_time(engine.time)
+                crate::times::display_time(engine.time())
             )
         })
 }
@@ -293,8 +293,8 @@ pub fn advance_coupling_step(
 ) -> Result<DepositStats> {
     let info = gas.info;
     let t_load = Instant::now();
-    let gravity = engine.gravity;
-    if let GasSource::Cells(f) = &mut engine.gas {
+    let gravity = engine.stages.gravity;
+    if let GasSource::Cells(f) = &mut engine.stages.gas {
         f.load_export(
             info.rho_gas,
             gas.u,
@@ -304,22 +304,22 @@ pub fn advance_coupling_step(
             gas.nu,
             gravity,
         );
-        if engine.interpolation == Interpolation::Linear
-            && let Some(m) = engine.mesh.as_ref()
+        if engine.stages.interpolation == Interpolation::Linear
+            && let Some(m) = engine.stages.mesh.as_ref()
         {
             f.update_gradients(m);
         }
     }
-    engine.times.exchange += t_load.elapsed();
+    engine.report.times.exchange += t_load.elapsed();
     let dt = info.coupling_dt / sub_steps as f64;
+    // The sub-steps count from the solver's time of the export.
+    engine.state.clock.anchor(info.time, 0, dt);
     for k in 1..=sub_steps {
         // The deposit below reads the element forces of the last sub-step
         // only.
-        engine.keep_element_forces = k == sub_steps;
+        engine.options.keep_element_forces = k == sub_steps;
         engine.step(dt)?;
-        engine.time = info.time + k as f64 * dt;
     }
-    engine.time = info.time + info.coupling_dt;
     let mut fields = ImportFields {
         alpha: &mut *imp.alpha,
         ksl: &mut *imp.ksl,
@@ -354,7 +354,7 @@ fn coupled_loop(
     restarted: bool,
 ) -> Result<()> {
     let mut ex = connect(case, settings, solver)?;
-    let mesh = engine.mesh.as_ref().expect("checked above");
+    let mesh = engine.stages.mesh.as_ref().expect("checked above");
     if ex.n_cells() != mesh.n_cells() {
         let msg = format!(
             "the solver has {} cells, constant/polyMesh of {} has {}",
@@ -373,8 +373,8 @@ fn coupled_loop(
         "cylflow: coupled through {} ({} cells), {} {}, {} sub-steps per coupling step",
         ex.location().display(),
         ex.n_cells(),
-        engine.cloud.len(),
-        engine.cloud.noun(),
+        engine.state.cloud.len(),
+        engine.state.cloud.noun(),
         props.sub_steps
     );
     let mut out = ParticleOutput::new(case)?;
@@ -383,7 +383,7 @@ fn coupled_loop(
     loop {
         let t_wait = Instant::now();
         let got = ex.wait_export()?;
-        engine.times.gas_wait += t_wait.elapsed();
+        engine.report.times.gas_wait += t_wait.elapsed();
         if got.is_none() {
             break;
         }
@@ -397,7 +397,7 @@ fn coupled_loop(
             let write_here = if first { !restarted } else { info.written };
             if first {
                 if !restarted {
-                    engine.time = info.time;
+                    engine.state.clock.anchor(info.time, 0, f64::NAN);
                 }
                 progress = Some(Progress::new(info.time, info.end_time, opts.progress));
                 first = false;
@@ -408,13 +408,13 @@ fn coupled_loop(
             advance_coupling_step(engine, &gas, &mut imp, props.sub_steps).map_err(|e| {
                 format!(
                     "the particle engine failed at t = {} s: {e}",
-                    crate::times::display_time(engine.time)
+                    crate::times::display_time(engine.time())
                 )
             })?;
             if let Some(p) = progress.as_mut() {
                 p.update(
-                    engine.time,
-                    &format!("{} collisions", engine.counters.collisions),
+                    engine.time(),
+                    &format!("{} collisions", engine.report.counters.collisions),
                 );
             }
             Ok(())
@@ -425,12 +425,12 @@ fn coupled_loop(
         }
         let t_pub = Instant::now();
         ex.publish_import()?;
-        engine.times.exchange += t_pub.elapsed();
+        engine.report.times.exchange += t_pub.elapsed();
     }
     // The end of the last coupling step has no export after it: the solver
     // said in its done status whether it wrote there.
     if let Some(w) = ex.written_at_end() {
-        if (w.time - engine.time).abs() <= 1e-9 * control.delta_t.max(w.time.abs()) {
+        if (w.time - engine.time()).abs() <= 1e-9 * control.delta_t.max(w.time.abs()) {
             if let Err(msg) = write_at(case, engine, &mut out, &w.name) {
                 ex.fail(&msg);
                 return Err(Error::Runtime(msg));
@@ -440,7 +440,7 @@ fn coupled_loop(
                 "cylflow: warning: the solver wrote its last fields at t = {} s, between two \
                  coupling steps; the particles are at t = {} s and were not written there",
                 crate::times::display_time(w.time),
-                crate::times::display_time(engine.time)
+                crate::times::display_time(engine.time())
             );
         }
     }
@@ -450,10 +450,10 @@ fn coupled_loop(
     ex.finish()?;
     eprintln!(
         "cylflow: done at t = {} s: {}\n{}\nstage times:\n{}",
-        crate::times::display_time(engine.time),
+        crate::times::display_time(engine.time()),
         engine.counters_report(),
         engine.schedule_report(),
-        engine.times.report()
+        engine.report.times.report()
     );
     eprintln!("cylflow: particles in {}", out.pvd_path().display());
     Ok(())

@@ -24,41 +24,41 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     })?;
     eprintln!(
         "cylflow: frozen gas, {} {} ({} elements), dt = {} s to t = {} s",
-        engine.cloud.len(),
-        engine.cloud.noun(),
-        engine.cloud.n_elements_total(),
+        engine.state.cloud.len(),
+        engine.state.cloud.noun(),
+        engine.state.cloud.n_elements_total(),
         run.delta_t,
         run.end_time
     );
     let mut out = ParticleOutput::new(case)?;
     if restart.is_none() {
-        let name = time_name(engine.time, 6);
+        let name = time_name(engine.time(), 6);
         write_output(case, &mut engine, &mut out, &name)?;
     }
-    let mut progress = Progress::new(engine.time, run.end_time, opts.progress);
+    let mut progress = Progress::new(engine.time(), run.end_time, opts.progress);
     // Times are counted in whole steps from the start (no drift from
     // summing dt), so write times land exactly on the written names.
-    let t_start = engine.time;
+    let t_start = engine.time();
     let n_steps = ((run.end_time - t_start) / run.delta_t).round() as u64;
     let write_every = ((run.write_interval / run.delta_t).round() as u64).max(1);
     let start_step = (t_start / run.delta_t).round() as u64;
     // A frozen gas receives nothing: no step needs the element forces.
-    engine.keep_element_forces = false;
+    engine.options.keep_element_forces = false;
+    engine.state.clock.anchor(0.0, start_step, run.delta_t);
     for k in 1..=n_steps {
         engine.step(run.delta_t)?;
-        engine.time = (start_step + k) as f64 * run.delta_t;
         if (start_step + k).is_multiple_of(write_every) {
-            let name = time_name(engine.time, 6);
+            let name = time_name(engine.time(), 6);
             write_output(case, &mut engine, &mut out, &name)?;
         }
-        progress.update(engine.time, "");
+        progress.update(engine.time(), "");
     }
     progress.finish();
     eprintln!(
         "cylflow: done at t = {} s; {}; stage times:\n{}",
-        display_time(engine.time),
+        display_time(engine.time()),
         engine.schedule_report(),
-        engine.times.report()
+        engine.report.times.report()
     );
     eprintln!(
         "cylflow: {}; particles in {}",

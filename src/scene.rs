@@ -281,7 +281,7 @@ pub fn build_engine(
         plates: props.plates.values().map(|p| p.plane()).collect(),
     })?;
     if let Some(model) = props.solids_stress.model(&file)? {
-        let Some(mesh) = engine.mesh.as_ref() else {
+        let Some(mesh) = engine.stages.mesh.as_ref() else {
             return Err(Error::input(
                 &file,
                 "solidsStress",
@@ -295,7 +295,7 @@ pub fn build_engine(
                 p.faces().for_each(|f| wall_face[f] = true);
             }
         }
-        engine.packing = Some(crate::packing::Packing::new(
+        engine.stages.packing = Some(crate::packing::Packing::new(
             model,
             mesh,
             props.gravity(),
@@ -409,9 +409,16 @@ pub fn write_output(
     name: &str,
 ) -> Result<()> {
     let t0 = Instant::now();
-    let written = out.write(&engine.cloud, engine.time, name).and_then(|_| {
-        crate::output::checkpoint::write(case, name, &engine.cloud, &engine.checkpoint_state())
-    });
-    engine.times.output += t0.elapsed();
+    let written = out
+        .write(&engine.state.cloud, engine.time(), name)
+        .and_then(|_| {
+            crate::output::checkpoint::write(
+                case,
+                name,
+                &engine.state.cloud,
+                &engine.checkpoint_state(),
+            )
+        });
+    engine.report.times.output += t0.elapsed();
     written.map(|_| ())
 }

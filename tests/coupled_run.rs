@@ -429,19 +429,19 @@ fn momentum_balance_through_the_real_exchange() {
     };
     let (mut engine, props) =
         cylflow::scene::build_engine(&case, Some(coupling), None).expect("build the engine");
-    assert_eq!(engine.cloud.len(), N_PARTICLES);
-    let ids = engine.cloud.id.clone();
-    assert!(matches!(&engine.gas, GasSource::Cells(f) if f.len() == N_CELLS));
-    engine.gas_props.rho = settings.rho_gas;
-    let elem_volume: Vec<f64> = (0..engine.cloud.len())
+    assert_eq!(engine.state.cloud.len(), N_PARTICLES);
+    let ids = engine.state.cloud.id.clone();
+    assert!(matches!(&engine.stages.gas, GasSource::Cells(f) if f.len() == N_CELLS));
+    engine.stages.gas_props.rho = settings.rho_gas;
+    let elem_volume: Vec<f64> = (0..engine.state.cloud.len())
         .flat_map(|i| {
-            let v = engine.cloud.class_of(i).element_volume();
-            engine.cloud.elements(i).map(move |_| v)
+            let v = engine.state.cloud.class_of(i).element_volume();
+            engine.state.cloud.elements(i).map(move |_| v)
         })
         .collect();
 
     let mut ex = Exchange::connect(&case, &settings).expect("connect to cylflowFoam");
-    let mesh = engine.mesh.as_ref().expect("the case mesh");
+    let mesh = engine.stages.mesh.as_ref().expect("the case mesh");
     ex.check_mesh(mesh.cell_centres().iter().map(|c| [c.x, c.y, c.z]))
         .expect("the solver's mesh is the engine's");
     let solver_volumes = ex.mesh().volumes.to_vec();
@@ -457,10 +457,10 @@ fn momentum_balance_through_the_real_exchange() {
         // The drag the deposit was made from: the element force minus the
         // pressure force -V_e grad p of the element's cell (cell
         // interpolation: the sample's grad p is its cell's).
-        let GasSource::Cells(f) = &engine.gas else {
+        let GasSource::Cells(f) = &engine.stages.gas else {
             unreachable!("set above")
         };
-        let cloud = &engine.cloud;
+        let cloud = &engine.state.cloud;
         let drag: Vec<Vec3> = (0..cloud.n_elements_total())
             .map(|e| cloud.elem_force[e] + elem_volume[e] * f.grad_p[cloud.elem_cell[e] as usize])
             .collect();

@@ -136,7 +136,7 @@ fn the_force_stage_uses_the_chosen_interpolation() {
         };
         // Stokes drag of the resting sphere: 3 pi mu d u (Stokes 1851).
         let expected = 3.0 * std::f64::consts::PI * props.rho * props.nu * d * seen;
-        let got = e.cloud.elem_force[0];
+        let got = e.state.cloud.elem_force[0];
         assert!(
             (got - expected).norm() < 1e-12 * expected.norm(),
             "{interpolation:?}: {got} vs {expected}"

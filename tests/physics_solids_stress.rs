@@ -100,14 +100,14 @@ fn poured(with_stress: bool) -> (Engine, ParticleClass) {
     )
     .unwrap();
     if with_stress {
-        engine.packing = Some(stress);
+        engine.stages.packing = Some(stress);
     }
     (engine, class)
 }
 /// Solids fraction per cell counted from the element cells.
 fn cell_theta(engine: &Engine, class: &ParticleClass) -> Vec<f64> {
     let mut theta = vec![0.0; 500];
-    for &c in &engine.cloud.elem_cell {
+    for &c in &engine.state.cloud.elem_cell {
         theta[c as usize] += class.volume() / CELL.powi(3);
     }
     theta
@@ -148,15 +148,15 @@ fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
     for k in 0..steps {
         engine.step(dt).unwrap();
         if k >= steps - window {
-            let ss = engine.packing.as_ref().unwrap();
+            let ss = engine.stages.packing.as_ref().unwrap();
             // Stress the floor exerts: tau of each bottom cell times its floor face.
             floor_sum += ss.stress[..per_layer].iter().sum::<f64>() * CELL * CELL;
-            speed_sum += engine.cloud.vel.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
+            speed_sum += engine.state.cloud.vel.iter().map(|v| v.norm()).sum::<f64>() / n as f64;
         }
     }
     let floor = floor_sum / window as f64;
     let v_mean = speed_sum / window as f64;
-    let ss = engine.packing.as_ref().unwrap();
+    let ss = engine.stages.packing.as_ref().unwrap();
     let layer_theta: Vec<f64> = (0..layers)
         .map(|k| {
             ss.theta[k * per_layer..(k + 1) * per_layer]
@@ -175,7 +175,7 @@ fn poured_bed_rests_on_the_solids_stress_below_close_packing() {
         &layer_theta[..6],
         window as f64 * dt,
         floor / weight,
-        engine.times.report()
+        engine.report.times.report()
     );
     // Settled: the fall speed (0.4 m/s) is gone. What remains is the
     // agitation of the stress near close packing, where a bead is 0.008 of

@@ -85,37 +85,44 @@ fn step_is_bitwise_independent_of_threads_and_cells_are_brute_force() {
             .flat_map(|x| x.iter().map(|c| c.to_bits()))
             .collect::<Vec<_>>()
     };
-    assert_eq!(bits(&a.cloud.pos), bits(&b.cloud.pos));
-    assert_eq!(bits(&a.cloud.vel), bits(&b.cloud.vel));
-    assert_eq!(bits(&a.cloud.omega), bits(&b.cloud.omega));
-    assert_eq!(bits(&a.cloud.elem_force), bits(&b.cloud.elem_force));
+    assert_eq!(bits(&a.state.cloud.pos), bits(&b.state.cloud.pos));
+    assert_eq!(bits(&a.state.cloud.vel), bits(&b.state.cloud.vel));
+    assert_eq!(bits(&a.state.cloud.omega), bits(&b.state.cloud.omega));
+    assert_eq!(
+        bits(&a.state.cloud.elem_force),
+        bits(&b.state.cloud.elem_force)
+    );
     let qb = |e: &Engine| {
-        e.cloud
+        e.state
+            .cloud
             .q
             .iter()
             .flat_map(|q| q.coords.iter().map(|c| c.to_bits()).collect::<Vec<_>>())
             .collect::<Vec<_>>()
     };
     assert_eq!(qb(&a), qb(&b));
-    assert_eq!(a.cloud.elem_cell, b.cloud.elem_cell);
-    assert_eq!(a.counters.wall_hits, b.counters.wall_hits);
+    assert_eq!(a.state.cloud.elem_cell, b.state.cloud.elem_cell);
+    assert_eq!(a.report.counters.wall_hits, b.report.counters.wall_hits);
     // The scene must exercise the walls (and hence cell changes).
     assert!(
-        a.counters.wall_hits > 100,
+        a.report.counters.wall_hits > 100,
         "{} wall hits",
-        a.counters.wall_hits
+        a.report.counters.wall_hits
     );
     // Located at the start of the last step: every element in the cell
     // brute force finds for the position it was located at (the box cells
     // partition the domain, so the answer is unique); an element outside the
     // mesh takes its centroid's cell.
-    let mesh = a.mesh.as_ref().unwrap();
-    for i in 0..a.cloud.len() {
-        for e in a.cloud.elements(i) {
+    let mesh = a.stages.mesh.as_ref().unwrap();
+    for i in 0..a.state.cloud.len() {
+        for e in a.state.cloud.elements(i) {
             let expect = mesh
-                .locate_brute(&a.cloud.elem_pos[e])
-                .unwrap_or(a.cloud.cell[i]);
-            assert_eq!(a.cloud.elem_cell[e], expect, "particle {i} element {e}");
+                .locate_brute(&a.state.cloud.elem_pos[e])
+                .unwrap_or(a.state.cloud.cell[i]);
+            assert_eq!(
+                a.state.cloud.elem_cell[e], expect,
+                "particle {i} element {e}"
+            );
         }
     }
 }

@@ -1,12 +1,13 @@
 //! The fused particle step (locate, forces, integrate and walls per block of
-//! particles, `Engine::fuse_stages`) against the same stages run one after
+//! particles, `StepOptions::fuse_stages`) against the same stages run one after
 //! the other over all particles: each particle's stages read only its own
 //! state and the gas, so the two schedules must give the same bits, with
 //! wall impacts and particles leaving through an open boundary (the path
 //! where a block stops after the locate and the outflow policy puts the
 //! particle back) included, on 1 and 2 threads, for two particle classes,
 //! dense and dilute gas, cell and linear interpolation, two drag models,
-//! with and without collisions.
+//! with and without collisions, with turbulent dispersion (whose gather
+//! over all particles splits the pass).
 
 use cylflow::collide::{CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
@@ -50,6 +51,9 @@ struct Variant {
     collisions: bool,
     keep_elements: bool,
     pitching: bool,
+    /// Turbulent dispersion (k and epsilon in the gas): the gather stage
+    /// over all particles splits the locate from the forces.
+    dispersion: bool,
 }
 
 /// 2000 cylinders anywhere in the box, two in three of 6 x 2 mm (4
@@ -84,12 +88,17 @@ fn engine(v: Variant, fuse: bool) -> Engine {
     }
     let rho = 1.2;
     let n = mesh.n_cells();
+    let (k, epsilon) = if v.dispersion {
+        (0.5, 20.0)
+    } else {
+        (0.0, 0.0)
+    };
     let mut f = CellFields::uniform(
         n,
         Vec3::new(0.0, 0.0, 8.0),
         rho * Vec3::new(0.0, 0.0, -9.81),
-        0.0,
-        0.0,
+        k,
+        epsilon,
         1.5e-5,
     );
     for c in 0..n {
@@ -121,6 +130,11 @@ fn engine(v: Variant, fuse: bool) -> Engine {
         setup.force_settings.pitching_torque =
             cylflow::physics::pitching_torque::PitchingTorqueModel::Zastawny;
     }
+    if v.dispersion {
+        setup.dispersion = cylflow::turbulence::Dispersion::new(
+            cylflow::turbulence::DispersionModel::EddyInteraction,
+        );
+    }
     if v.collisions {
         setup.collisions = CollisionStage::new(
             CollisionSettings {
@@ -131,8 +145,8 @@ fn engine(v: Variant, fuse: bool) -> Engine {
         );
     }
     let mut e = Engine::new(setup).expect("engine");
-    e.fuse_stages = fuse;
-    e.keep_element_forces = v.keep_elements;
+    e.options.fuse_stages = fuse;
+    e.options.keep_element_forces = v.keep_elements;
     e
 }
 
@@ -176,9 +190,9 @@ fn run(v: Variant, fuse: bool, threads: usize) -> (Vec<u64>, [u64; 4]) {
             e.step(1e-4).expect("step");
         }
     });
-    let c = e.counters;
+    let c = e.report.counters;
     (
-        state_bits(&e.cloud),
+        state_bits(&e.state.cloud),
         [c.wall_hits, c.recycled, c.collisions, c.fused_steps],
     )
 }
@@ -191,6 +205,7 @@ fn fused_and_staged_steps_give_the_same_bits() {
         collisions: false,
         keep_elements: true,
         pitching: false,
+        dispersion: false,
     };
     let variants = [
         base,
@@ -209,6 +224,11 @@ fn fused_and_staged_steps_give_the_same_bits() {
         },
         Variant {
             pitching: true,
+            ..base
+        },
+        Variant {
+            dispersion: true,
+            collisions: true,
             ..base
         },
     ];
@@ -295,19 +315,19 @@ fn recycled_particles_enter_the_recycle_box_at_its_velocity() {
         .expect("setup")
     };
     let mut e = Engine::new(setup).expect("engine");
-    let axis_before = e.cloud.axis(0);
+    let axis_before = e.state.cloud.axis(0);
     for _ in 0..20 {
         e.step(1e-4).expect("step");
-        if e.counters.recycled > 0 {
+        if e.report.counters.recycled > 0 {
             break;
         }
     }
     assert_eq!(
-        e.counters.recycled, 1,
+        e.report.counters.recycled, 1,
         "the particle left and came back once"
     );
-    assert_eq!(e.cloud.len(), 1);
-    let x = e.cloud.pos[0];
+    assert_eq!(e.state.cloud.len(), 1);
+    let x = e.state.cloud.pos[0];
     assert!(
         (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]),
         "recycled to {x:?}, outside the box"
@@ -315,12 +335,12 @@ fn recycled_particles_enter_the_recycle_box_at_its_velocity() {
     // The rest of the step (drag, gravity) ran after the recycling: within
     // one step of 0.1 ms at accelerations below 20 m/s2 of the box's velocity.
     assert!(
-        (e.cloud.vel[0] - velocity).norm() < 2e-3,
+        (e.state.cloud.vel[0] - velocity).norm() < 2e-3,
         "velocity {:?}, expected about {velocity:?}",
-        e.cloud.vel[0]
+        e.state.cloud.vel[0]
     );
     assert!(
-        (e.cloud.axis(0) - axis_before).norm() < 1e-3,
+        (e.state.cloud.axis(0) - axis_before).norm() < 1e-3,
         "orientation kept"
     );
 }

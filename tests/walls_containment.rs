@@ -104,14 +104,14 @@ fn scene() -> Engine {
     );
     setup.plates = plates;
     let mut engine = Engine::new(setup).unwrap();
-    engine.packing = Some(packing);
+    engine.stages.packing = Some(packing);
     engine
 }
 
 /// Every centroid inside the box and above the plate; spheres overlap no
 /// wall (1e-9 m: round-off of the sweep's gap).
 fn check(engine: &Engine, step: usize) {
-    let c = &engine.cloud;
+    let c = &engine.state.cloud;
     for i in 0..c.len() {
         let x = c.pos[i];
         assert!(
@@ -146,14 +146,14 @@ fn no_particle_crosses_a_wall_or_the_plate_whatever_the_force() {
     for step in 0..80 {
         if step == 40 {
             // Sideways now, and upwards: against the side walls and the lid.
-            if let GasSource::Cells(f) = &mut engine.gas {
+            if let GasSource::Cells(f) = &mut engine.stages.gas {
                 f.grad_p.fill(Vec3::new(-7e6, 3e6, -5e6));
             }
         }
         engine.step(dt).unwrap();
         check(&engine, step);
     }
-    let c = engine.counters;
+    let c = engine.report.counters;
     eprintln!(
         "{} wall impacts, {} collisions, {} stopped drifts",
         c.wall_hits, c.collisions, c.wall_stops

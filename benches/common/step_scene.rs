@@ -7,7 +7,7 @@
 //! velocities up to 20 rad/s per axis. In the uniform gas a straight
 //! cylinder feels no torque, so without `spin` the cylinders do not turn.
 //! The steps do not keep the element forces (only a deposit reads them,
-//! [`Engine::keep_element_forces`]) unless `CYLFLOW_BENCH_KEEP=1`.
+//! [`StepOptions::keep_element_forces`]) unless `CYLFLOW_BENCH_KEEP=1`.
 
 use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
@@ -39,7 +39,7 @@ pub fn setup(n: usize, threads: usize, spin: bool) -> (rayon::ThreadPool, Engine
         .build()
         .expect("pool");
     let e = engine(n, spin);
-    let initial = e.cloud.clone();
+    let initial = e.state.cloud.clone();
     (pool, e, initial)
 }
 
@@ -111,8 +111,8 @@ pub fn engine(n: usize, spin: bool) -> Engine {
         .expect("setup"),
     )
     .expect("engine");
-    e.keep_element_forces = keep_element_forces();
-    e.fuse_stages = !std::env::var("CYLFLOW_BENCH_STAGED").is_ok_and(|v| v == "1");
+    e.options.keep_element_forces = keep_element_forces();
+    e.options.fuse_stages = !std::env::var("CYLFLOW_BENCH_STAGED").is_ok_and(|v| v == "1");
     e
 }
 

@@ -16,7 +16,7 @@ mod read;
 
 pub use locate::{Grid, LOCATE_WALK_STEPS};
 use locate::{HalfFace, inner_boxes};
-pub use particles::locate_block;
+pub use particles::{element_positions_block, locate_block};
 
 use crate::error::{Error, Result};
 use crate::state::Vec3;

@@ -48,3 +48,21 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
     }
     Ok(lost)
 }
+
+/// The element positions of block `b` without a mesh (an unbounded analytic
+/// gas): [`locate_block`]'s positions, no cells.
+pub fn element_positions_block(classes: &[ClassConstants], b: Block) -> Result<()> {
+    for k in 0..b.len() {
+        let cl = classes.get(b.class[k] as usize).ok_or_else(|| {
+            Error::Runtime(format!("locate: particle {} of unknown class", b.id[k]))
+        })?;
+        let range = b.elements(k, cl.n_elements)?;
+        let a = crate::state::axis(&b.q[k]);
+        let (s0, ds) = cl.element_steps;
+        let x = b.pos[k];
+        for (j, ep) in b.elem_pos[range].iter_mut().enumerate() {
+            *ep = x + (s0 + f64::from(j as u32) * ds) * a;
+        }
+    }
+    Ok(())
+}

@@ -278,7 +278,7 @@ pub struct ForceWorkspace {
     /// torques and linearisation are computed all the same): only the
     /// deposit into the gas reads them, once per coupling step, so the
     /// sub-steps between deposits and frozen-gas runs need not store 48
-    /// bytes per element (see [`crate::pipeline::Engine::keep_element_forces`]).
+    /// bytes per element (see [`crate::pipeline::StepOptions::keep_element_forces`]).
     pub skip_elements: bool,
     /// The classes `class_constants` were computed from: [`Self::prepare`]
     /// runs once or twice a step, and rebuilds them only when these change.

@@ -235,7 +235,7 @@ fn relaxation(aspect: f64, density_ratio: f64, dt_over_tau: f64) -> Result<Row> 
     for _ in 0..steps {
         e.step(dt)?;
     }
-    let v = e.cloud.vel[0].norm();
+    let v = e.state.cloud.vel[0].norm();
     let (value, bound, measure) = if w_t > 0.0 {
         (v / w_t, 1e-9, "residual speed / w_t")
     } else {
@@ -363,11 +363,11 @@ fn collisions(e: f64, mu: f64, aspect: f64, steps: u64, short: bool) -> Result<V
     };
     let mut engine = Engine::new(setup)?;
     let dt = 1e-4;
-    let e0 = kinetic_energy(&engine.cloud);
+    let e0 = kinetic_energy(&engine.state.cloud);
     let (mut prev, mut worst_rise, mut outside) = (e0, 0.0f64, 0usize);
     for _ in 0..steps {
         engine.step(dt)?;
-        let now = kinetic_energy(&engine.cloud);
+        let now = kinetic_energy(&engine.state.cloud);
         if !now.is_finite() {
             return Err(Error::Runtime(format!(
                 "stress: collisions e {e} mu {mu} {}: kinetic energy {now}",
@@ -377,6 +377,7 @@ fn collisions(e: f64, mu: f64, aspect: f64, steps: u64, short: bool) -> Result<V
         worst_rise = worst_rise.max((now - prev) / prev);
         prev = now;
         outside += engine
+            .state
             .cloud
             .pos
             .iter()
@@ -384,9 +385,9 @@ fn collisions(e: f64, mu: f64, aspect: f64, steps: u64, short: bool) -> Result<V
             .count();
     }
     let (hits, wall_hits, stops) = (
-        engine.counters.collisions,
-        engine.counters.wall_hits,
-        engine.counters.wall_stops,
+        engine.report.counters.collisions,
+        engine.report.counters.wall_hits,
+        engine.report.counters.wall_stops,
     );
     let setting = format!(
         "{}, e {e}, mu {mu}, solids fraction {fraction}: {hits} impacts, {wall_hits} on walls, \

@@ -1,0 +1,391 @@
+//! The one scheduler of the particle step: a plan of passes over blocks of
+//! particles ([`crate::block`]), and between the passes the stages that need
+//! every particle at once.
+//!
+//! Locate, forces, integrate and walls (with the drift) read and write only
+//! their own particle's state and the gas, so a pass runs any run of them
+//! on one block after the other, the blocks in parallel: one trip over the
+//! particle arrays and one hand-off to the thread pool per pass, with the
+//! same numbers as one stage per pass ("staged", [`StepOptions::fuse_stages`]
+//! off, which tests and benchmarks compare against). What separates passes:
+//!
+//! - gather, before the forces: an analytic gas is sampled and the turbulent
+//!   eddies advanced for all particles at once;
+//! - collide and packing, before the walls: collisions pair particles
+//!   across blocks, and the packing needs every particle's solids fraction;
+//!   the walls then sweep the drift these impulses changed.
+//!
+//! A stage the scene does not need is not in the plan: no gather without an
+//! analytic gas or dispersion, no collide without collisions, no packing
+//! without solids stress.
+//!
+//! [`StepOptions::fuse_stages`]: super::StepOptions::fuse_stages
+
+use super::outflow::{Outflow, StepAt, apply_outflow};
+use super::stats::RunCounters;
+use crate::block::{self, Block, ElementBeta, Linearisation};
+use crate::error::{Error, Result};
+use crate::mesh::Mesh;
+use crate::physics::drag::ClassConstants;
+use crate::physics::{ForceCtx, GasAt};
+use crate::state::{Cloud, Vec3};
+use crate::walls::{WallChunk, WallSet, WallSettings, WallStats};
+use std::time::{Duration, Instant};
+
+/// A stage that works on a block of particles, in step order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockStage {
+    /// Stage 1: element positions and cells.
+    Locate = 0,
+    /// Stage 3: element forces, their sums, the drag linearisation.
+    Forces = 1,
+    /// Stage 4: the 6-DOF kick and the coming drift.
+    Integrate = 2,
+    /// Stage 6 and the drift: wall impacts on the coming displacement, then
+    /// the particles move.
+    Walls = 3,
+}
+
+const BLOCK_STAGES: [BlockStage; 4] = [
+    BlockStage::Locate,
+    BlockStage::Forces,
+    BlockStage::Integrate,
+    BlockStage::Walls,
+];
+
+impl BlockStage {
+    fn name(self) -> &'static str {
+        match self {
+            BlockStage::Locate => "locate",
+            BlockStage::Forces => "forces",
+            BlockStage::Integrate => "integrate",
+            BlockStage::Walls => "walls, drift",
+        }
+    }
+}
+
+/// The block stages one pass runs on each block, in step order.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Pass(u8);
+
+impl Pass {
+    pub const fn of(stages: &[BlockStage]) -> Pass {
+        let mut bits = 0u8;
+        let mut i = 0;
+        while i < stages.len() {
+            bits |= 1 << stages[i] as u8;
+            i += 1;
+        }
+        Pass(bits)
+    }
+
+    pub fn has(self, s: BlockStage) -> bool {
+        self.0 & (1 << s as u8) != 0
+    }
+
+    fn stages(self) -> impl Iterator<Item = BlockStage> {
+        BLOCK_STAGES.into_iter().filter(move |&s| self.has(s))
+    }
+
+    fn len(self) -> usize {
+        self.0.count_ones() as usize
+    }
+
+    /// The stages after the locate (what a block that stopped at a
+    /// particle outside the mesh still has to run).
+    fn after_locate(self) -> Pass {
+        Pass(self.0 & !(1 << BlockStage::Locate as u8))
+    }
+
+    /// "locate, forces, integrate", for messages.
+    pub fn name(self) -> String {
+        self.stages()
+            .map(BlockStage::name)
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
+/// One item of a step's plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Item {
+    /// A pass over the blocks of particles.
+    Blocks(Pass),
+    /// Stage 2 over all particles: the analytic gas's samples, the eddies.
+    Gather,
+    /// Stage 5: the collisions.
+    Collide,
+    /// The packing correction of dense beds.
+    Packing,
+}
+
+impl Item {
+    /// "locate, forces", "collide", ..., for messages.
+    pub fn name(self) -> String {
+        match self {
+            Item::Blocks(p) => p.name(),
+            Item::Gather => "gather".into(),
+            Item::Collide => "collide".into(),
+            Item::Packing => "packing".into(),
+        }
+    }
+}
+
+/// What decides a step's plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Needs {
+    /// Several stages per pass (else one: "staged").
+    pub fuse: bool,
+    /// A gather stage: an analytic gas or turbulent dispersion.
+    pub gather: bool,
+    pub collide: bool,
+    pub packing: bool,
+}
+
+/// A step's plan: at most 7 items, no allocation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Plan {
+    items: [Option<Item>; 7],
+}
+
+impl Plan {
+    /// The plan of a step with these needs.
+    pub fn of(n: Needs) -> Plan {
+        use BlockStage::*;
+        let mut plan = Plan::default();
+        let mut at = 0;
+        let mut push = |item: Item| {
+            plan.items[at] = Some(item);
+            at += 1;
+        };
+        // The walls join the last pass unless an impulse stage comes
+        // between it and them.
+        let impulses = n.collide || n.packing;
+        let walls: &[BlockStage] = if impulses { &[] } else { &[Walls] };
+        match (n.fuse, n.gather) {
+            (true, false) => push(Item::Blocks(pass(&[Locate, Forces, Integrate], walls))),
+            (true, true) => {
+                push(Item::Blocks(Pass::of(&[Locate])));
+                push(Item::Gather);
+                push(Item::Blocks(pass(&[Forces, Integrate], walls)));
+            }
+            (false, gather) => {
+                push(Item::Blocks(Pass::of(&[Locate])));
+                if gather {
+                    push(Item::Gather);
+                }
+                push(Item::Blocks(Pass::of(&[Forces])));
+                push(Item::Blocks(Pass::of(&[Integrate])));
+            }
+        }
+        if n.collide {
+            push(Item::Collide);
+        }
+        if n.packing {
+            push(Item::Packing);
+        }
+        if impulses || !n.fuse {
+            push(Item::Blocks(Pass::of(&[Walls])));
+        }
+        plan
+    }
+
+    pub fn items(&self) -> impl Iterator<Item = Item> + '_ {
+        self.items.iter().map_while(|i| *i)
+    }
+
+    /// Whether a pass runs two or more stages.
+    pub fn fuses(&self) -> bool {
+        self.items()
+            .any(|i| matches!(i, Item::Blocks(p) if p.len() > 1))
+    }
+
+    /// "locate, forces, integrate | collide | walls, drift": the passes and
+    /// stages in order, for the end-of-run log.
+    pub fn describe(&self) -> String {
+        self.items().map(Item::name).collect::<Vec<_>>().join(" | ")
+    }
+}
+
+/// `first` followed by `more`.
+fn pass(first: &[BlockStage], more: &[BlockStage]) -> Pass {
+    Pass(Pass::of(first).0 | Pass::of(more).0)
+}
+
+/// Particles per block: at least 16 blocks per thread, so that a thread
+/// that starts late (waking a sleeping worker took 25-35 us on the 2-core
+/// test machine) or finishes early steals blocks from the other instead of
+/// waiting for it (and falls asleep less often at the end of a pass), and
+/// between 32 and 256 cylinders (of 4 elements, 6-50 us of work: far above
+/// the cost of a task, and at most ~90 kB of particle and element data,
+/// which stays in the cache from the locate to the walls). Measured with
+/// step_best, 1e3 cylinders on 2 threads: blocks of 256 gave 25 M
+/// element-steps/s, of 64 gave 29-38 M; 1e4: 31 and 40 M; criterion, 1e3
+/// on 2 threads, blocks of 125 / 64 / 32: 35-40 / 36-39 / 38-40 M.
+pub fn leaf_size(n: usize, threads: usize) -> usize {
+    (n / (16 * threads.max(1))).clamp(32, 256)
+}
+
+/// What a pass reads besides the blocks: the mesh (None: an unbounded
+/// analytic gas), the class constants, the force stage's inputs when it has
+/// the forces, the walls when it has them, the step length, and for a
+/// particle outside the mesh the outflow policy.
+pub struct PassCtx<'a, G> {
+    pub pass: Pass,
+    pub mesh: Option<&'a Mesh>,
+    pub consts: &'a [ClassConstants],
+    pub forces: Option<ForceCtx<'a, G>>,
+    pub walls: Option<(&'a WallSet, &'a WallSettings)>,
+    pub dt: f64,
+}
+
+/// What the blocks of a pass report: their wall impacts, the thread time
+/// spent in each block stage, and the particle ranges of blocks that
+/// stopped after the locate (a particle outside the mesh; empty, so not
+/// allocated, in the common case).
+#[derive(Default)]
+struct PassOut {
+    walls: WallStats,
+    thread_time: [Duration; 4],
+    stopped: Vec<std::ops::Range<usize>>,
+}
+
+impl PassOut {
+    fn sum(mut a: PassOut, b: PassOut) -> PassOut {
+        a.walls = a.walls.sum(b.walls);
+        for (x, y) in a.thread_time.iter_mut().zip(b.thread_time) {
+            *x += y;
+        }
+        a.stopped.extend(b.stopped);
+        a
+    }
+}
+
+/// The wall-clock time of a pass shared out among its stages in proportion
+/// to the threads' time in each, and its wall impacts.
+pub struct PassTimes {
+    pub wall_time: [Duration; 4],
+    pub walls: WallStats,
+}
+
+impl<G: GasAt> PassCtx<'_, G> {
+    /// The stages after the locate on one block.
+    fn advance(&self, pass: Pass, mut b: Block, out: &mut PassOut) -> Result<()> {
+        if pass.has(BlockStage::Forces)
+            && let Some(f) = &self.forces
+        {
+            let t = Instant::now();
+            f.block(b.reborrow())?;
+            out.thread_time[BlockStage::Forces as usize] += t.elapsed();
+        }
+        if pass.has(BlockStage::Integrate) {
+            let t = Instant::now();
+            crate::dynamics::advance_block(self.consts, b.reborrow(), self.dt)?;
+            out.thread_time[BlockStage::Integrate as usize] += t.elapsed();
+        }
+        if pass.has(BlockStage::Walls) {
+            let t = Instant::now();
+            if let Some((w, settings)) = self.walls {
+                out.walls = out
+                    .walls
+                    .sum(w.chunk(settings, self.dt, wall_chunk(&mut b)));
+            }
+            crate::dynamics::drift_block(&mut b);
+            out.thread_time[BlockStage::Walls as usize] += t.elapsed();
+        }
+        Ok(())
+    }
+
+    /// One block: the locate if the pass has it (a block with a particle
+    /// outside the mesh stops there), then the other stages.
+    fn leaf(&self, mut b: Block) -> Result<PassOut> {
+        let mut out = PassOut::default();
+        if self.pass.has(BlockStage::Locate) {
+            let t = Instant::now();
+            let lost = match self.mesh {
+                Some(m) => crate::mesh::locate_block(m, self.consts, b.reborrow())?,
+                None => {
+                    crate::mesh::element_positions_block(self.consts, b.reborrow())?;
+                    0
+                }
+            };
+            out.thread_time[BlockStage::Locate as usize] = t.elapsed();
+            if lost > 0 {
+                out.stopped.push(b.first..b.first + b.len());
+                return Ok(out);
+            }
+        }
+        self.advance(self.pass.after_locate(), b, &mut out)?;
+        Ok(out)
+    }
+
+    /// The pass over all particles, the blocks in parallel. A block that
+    /// stopped at a particle outside the mesh runs the rest of its stages
+    /// once the outflow policy has placed or rejected that particle.
+    pub fn run(
+        &self,
+        parts: BlockParts<'_>,
+        outflow: Outflow,
+        at: StepAt,
+        counters: &mut RunCounters,
+    ) -> Result<PassTimes> {
+        let start = Instant::now();
+        let BlockParts {
+            cloud,
+            lin,
+            elem_beta,
+            drift,
+        } = parts;
+        let all = Block::of(cloud, lin, elem_beta, drift)?;
+        let leaf = leaf_size(all.len(), rayon::current_num_threads());
+        let mut out = block::for_each(all, leaf, &|b| self.leaf(b), &PassOut::sum)?;
+        if !out.stopped.is_empty() {
+            let mesh = self.mesh.ok_or_else(|| {
+                Error::Runtime("particle step: a particle lost without a mesh".into())
+            })?;
+            apply_outflow(mesh, outflow, at, cloud, counters)?;
+            let rest = self.pass.after_locate();
+            for r in std::mem::take(&mut out.stopped) {
+                let all = Block::of(cloud, lin, elem_beta, drift)?;
+                self.advance(rest, all.range(r)?, &mut out)?;
+            }
+        }
+        // The pass's wall-clock time, shared out by the threads' times.
+        let wall = start.elapsed();
+        let busy: Duration = out.thread_time.iter().sum();
+        let share = |t: Duration| {
+            if busy.is_zero() {
+                Duration::ZERO
+            } else {
+                wall.mul_f64(t.as_secs_f64() / busy.as_secs_f64())
+            }
+        };
+        Ok(PassTimes {
+            wall_time: out.thread_time.map(share),
+            walls: out.walls,
+        })
+    }
+}
+
+/// The arrays a pass works on: the cloud, and the force workspace's
+/// linearisation, element drag coefficients and drifts.
+pub struct BlockParts<'a> {
+    pub cloud: &'a mut Cloud,
+    pub lin: &'a mut [Linearisation],
+    pub elem_beta: &'a mut [ElementBeta],
+    pub drift: &'a mut [Vec3],
+}
+
+/// The wall stage's view of a block: impacts change its velocities, body
+/// angular velocities and drifts.
+fn wall_chunk<'b>(b: &'b mut Block) -> WallChunk<'b> {
+    WallChunk {
+        v: b.vel,
+        w: b.omega,
+        x: b.pos,
+        q: b.q,
+        class: b.class,
+        drift: Some(b.drift),
+        cell: Some(b.cell),
+    }
+}
