@@ -41,6 +41,7 @@
 
 pub mod app;
 pub mod block;
+pub mod check;
 pub mod collide;
 pub mod config;
 pub mod coupled;

@@ -102,6 +102,41 @@ enum Command {
         #[arg(long, value_name = "KNOB=RUN")]
         reference: Vec<String>,
     },
+    /// The packed bed of the Ergun checks: writes a lattice of parallel
+    /// particles in the cells of the tests' bed_box column as an injection
+    /// table (`type file;`) and prints the particle count and Ergun's
+    /// pressure drop over the bed (Pa).
+    PackedBed {
+        /// The table to write (e.g. CASE/bed.txt).
+        file: PathBuf,
+        /// The class name the table's lines carry.
+        #[arg(long)]
+        class: String,
+        /// Particle length (m); 0 for spheres.
+        #[arg(long)]
+        length: f64,
+        /// Particle diameter (m).
+        #[arg(long)]
+        diameter: f64,
+        /// The first cell layer above the inlet and the number of layers.
+        #[arg(long)]
+        first_layer: usize,
+        #[arg(long)]
+        layers: usize,
+        /// Particles per cell across their axis (squared) and along it.
+        #[arg(long)]
+        across: usize,
+        #[arg(long)]
+        along: usize,
+        /// Superficial velocity (m/s), gas density (kg/m3) and kinematic
+        /// viscosity (m2/s), for Ergun.
+        #[arg(long)]
+        u: f64,
+        #[arg(long)]
+        rho: f64,
+        #[arg(long)]
+        nu: f64,
+    },
     /// The engine's numerical stability stress suite: relaxation at dt /
     /// tau_p 1e-3 to 1e3, L/d 1 to 20 and rho_p / rho_g 1 to 1e4; free
     /// tumbling over 1e6 steps; collisions at e and mu 0 to 1 in a dense
@@ -167,6 +202,25 @@ fn main() -> ExitCode {
             reference,
         } => pareto(&dir, &scene, weight_target, correlation, &reference),
         Command::Stress { short, out } => stress(short, out.as_deref()),
+        Command::PackedBed {
+            file,
+            class,
+            length,
+            diameter,
+            first_layer,
+            layers,
+            across,
+            along,
+            u,
+            rho,
+            nu,
+        } => {
+            use cylflow::report::packed::{Lattice, write_bed};
+            let lattice = Lattice::bed_box(&class, first_layer, layers, across, along);
+            write_bed(&lattice, &file, (length, diameter), u, (rho, nu)).map(|(n, dp)| {
+                println!("particles {n}\nergun_dp {dp:.9e}");
+            })
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -81,6 +81,7 @@
 
 mod common;
 
+use cylflow::report::packed::{Lattice, ergun_diameter, ergun_gradient};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -161,74 +162,6 @@ fn layer_means(f: &[f64]) -> Vec<f64> {
         .collect()
 }
 
-/// Ergun's pressure gradient (Pa/m) for superficial velocity `u`, voidage
-/// `eps` and effective diameter `d_eff` = Phi d_v.
-fn ergun_gradient(u: f64, eps: f64, d_eff: f64) -> f64 {
-    150.0 * MU_GAS * u * (1.0 - eps).powi(2) / (eps.powi(3) * d_eff * d_eff)
-        + 1.75 * RHO_GAS * u * u * (1.0 - eps) / (eps.powi(3) * d_eff)
-}
-
-/// Volume-equivalent diameter of a cylinder L x d.
-fn d_v(length: f64, diameter: f64) -> f64 {
-    (1.5 * diameter * diameter * length).cbrt()
-}
-
-/// A fixed bed of `layers` cell layers starting `first_layer` layers above
-/// the inlet: in every bed cell `across^2 x along` parallel particles of
-/// `class`, their axis along one of z, x, y, on
-/// a grid of pitch CELL/across across the axis and CELL/along along it
-/// (the axis the same in a whole cell layer, cycling from layer to layer),
-/// centred in the cell (rods: across 3, along 1; one-element beads: 2 x 2 x 2).
-/// Returns the injection table (`class x y z ax ay az`) and the count.
-fn lattice(
-    class: &str,
-    first_layer: usize,
-    layers: usize,
-    across: usize,
-    along: usize,
-) -> (String, usize) {
-    let mut text = String::from("# class x y z ax ay az\n");
-    let mut n = 0;
-    let axes = [[0.0, 0.0, 1.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-    let pitch_a = CELL / across as f64;
-    let pitch_l = CELL / along as f64;
-    for kz in first_layer..first_layer + layers {
-        for ky in 0..5 {
-            for kx in 0..5 {
-                let centre = [
-                    -0.01 + CELL * (kx as f64 + 0.5),
-                    -0.01 + CELL * (ky as f64 + 0.5),
-                    CELL * (kz as f64 + 0.5),
-                ];
-                let k = kz % 3;
-                let ax = axes[k];
-                // Local frame: `along` on the particle axis, two across.
-                let (i_along, i1, i2) = match k {
-                    0 => (2, 0, 1),
-                    1 => (0, 1, 2),
-                    _ => (1, 2, 0),
-                };
-                for a in 0..across {
-                    for b in 0..across {
-                        for c in 0..along {
-                            let mut x = centre;
-                            x[i1] += pitch_a * (a as f64 + 0.5) - 0.5 * CELL;
-                            x[i2] += pitch_a * (b as f64 + 0.5) - 0.5 * CELL;
-                            x[i_along] += pitch_l * (c as f64 + 0.5) - 0.5 * CELL;
-                            text.push_str(&format!(
-                                "{class} {:.9} {:.9} {:.9} {} {} {}\n",
-                                x[0], x[1], x[2], ax[0], ax[1], ax[2]
-                            ));
-                            n += 1;
-                        }
-                    }
-                }
-            }
-        }
-    }
-    (text, n)
-}
-
 /// Result of a fixed-bed run.
 struct PackedBed {
     /// Whole-bed drop rho (p_inlet - p_outlet) at the end (Pa).
@@ -257,7 +190,7 @@ fn packed_bed(name: &str, class_dict: &str, class: &str, across: usize, along: u
     const FIRST: usize = 2;
     const LAYERS_BED: usize = 10;
     const U: f64 = 0.2;
-    let (table, n) = lattice(class, FIRST, LAYERS_BED, across, along);
+    let (table, n) = Lattice::bed_box(class, FIRST, LAYERS_BED, across, along).table();
     let cloud = format!(
         "FoamFile {{ version 2.0; format ascii; class dictionary; object cylinderCloudProperties; }}\n\
          // A restrained (fixed) bed: see tests/coupled_bed.rs for why.\n\
@@ -335,7 +268,7 @@ fn packed_bed(name: &str, class_dict: &str, class: &str, across: usize, along: u
 ///   at the edges of the bed (their gas velocity, hence their drag, is off:
 ///   the layer velocities printed below).
 fn check_ergun(what: &str, bed: &PackedBed, d_eff: f64, interior_tol: f64) {
-    let grad = ergun_gradient(bed.u, bed.eps, d_eff);
+    let grad = ergun_gradient(bed.u, bed.eps, d_eff, RHO_GAS, MU_GAS);
     let dp = grad * bed.height;
     eprintln!(
         "{what}: U = {:.4} m/s, eps = {:.4} (spread {:.1e}), d_eff = {:.4e} m, run {:.1} s\n  \
@@ -392,13 +325,6 @@ const BEAD: f64 = 0.00198;
 const ROD_D: f64 = 0.0012;
 const ROD_L: f64 = 0.0036;
 
-/// Sphericity of a cylinder: surface of the volume-equivalent sphere over its
-/// own surface (Wadell).
-fn sphericity(length: f64, diameter: f64) -> f64 {
-    let dv = d_v(length, diameter);
-    dv * dv / (diameter * length + 0.5 * diameter * diameter)
-}
-
 #[test]
 fn packed_bed_of_spheres_follows_ergun() {
     let bed = packed_bed(
@@ -426,12 +352,7 @@ fn packed_bed_of_cylinders_follows_ergun_on_phi_dv() {
     // by up to 17 % (ratio 0.955 then); with the flux-reconstructed cell
     // velocity and the harmonic face coefficient the measured ratio is
     // 0.99.
-    check_ergun(
-        "packed rods",
-        &bed,
-        sphericity(ROD_L, ROD_D) * d_v(ROD_L, ROD_D),
-        0.02,
-    );
+    check_ergun("packed rods", &bed, ergun_diameter(ROD_L, ROD_D), 0.02);
 }
 
 // ------------------------------------------------------------ free beds

@@ -37,13 +37,13 @@ use crate::error::{Error, Result};
 use crate::gas::{CellFields, GasProperties, GasSource};
 use crate::mesh::Mesh;
 use crate::physics::ForceWorkspace;
-use crate::physics::drag::{ClassConstants, DragModelName, GasState, resistance};
+use crate::physics::drag::terminal::{Settling, terminal_slip};
+use crate::physics::drag::{DragModelName, GasState};
 use crate::pipeline::{Engine, EngineSetup};
 use crate::state::{Cloud, ParticleClass, Quat, Vec3};
 use crate::walls::WallSettings;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
-use std::io::Write;
 use std::path::Path;
 
 /// One scene of the suite and what it measured.
@@ -165,33 +165,6 @@ fn describe(aspect: f64) -> String {
     }
 }
 
-/// The terminal slip (m/s) of `class` falling along its axis in still gas,
-/// the root of `K_par(w) w = (m - rho_g V) g` by bisection (the drag law's
-/// resistance, not the integrator), and the relaxation time m / K_par there.
-fn terminal_slip(class: &ParticleClass, model: DragModelName) -> (f64, f64) {
-    let cc = ClassConstants::new(class);
-    let gas = GasState::new(1.0, RHO_GAS, RHO_GAS * NU_GAS);
-    let weight = (class.mass() - RHO_GAS * class.volume()) * G;
-    let k = |w: f64| resistance(model, &cc, &gas, w).par;
-    if weight <= 0.0 {
-        return (0.0, class.mass() / k(1e-9));
-    }
-    let (mut lo, mut hi) = (0.0, 1.0);
-    while k(hi) * hi < weight {
-        hi *= 2.0;
-    }
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if k(mid) * mid < weight {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
-    }
-    let w = 0.5 * (lo + hi);
-    (w, class.mass() / k(w))
-}
-
 /// The one-cell frozen scene of a single particle at the origin, at rest,
 /// axis along z, in a gas rising at `u` with the hydrostatic pressure
 /// gradient (the buoyancy).
@@ -226,7 +199,14 @@ fn single(class: ParticleClass, u: f64) -> Result<Engine> {
 
 fn relaxation(aspect: f64, density_ratio: f64, dt_over_tau: f64) -> Result<Row> {
     let class = class_of(aspect, ROD_VOLUME, density_ratio, 4);
-    let (w_t, tau) = terminal_slip(&class, DragModelName::Gidaspow);
+    // Along its axis: the scene's particle starts and stays axis along z.
+    let (w_t, tau) = terminal_slip(
+        DragModelName::Gidaspow,
+        &class,
+        &GasState::new(1.0, RHO_GAS, RHO_GAS * NU_GAS),
+        G,
+        Settling::Axial,
+    );
     let mut e = single(class, w_t)?;
     let dt = dt_over_tau * tau;
     // 30 relaxation times (e^-30 = 1e-13 of the start left), and at least
@@ -458,12 +438,7 @@ pub fn write(dir: &Path, rows: &[Row]) -> Result<()> {
         ));
     }
     for (name, text) in [("stress.csv", csv), ("stress.md", markdown(rows))] {
-        let path = dir.join(name);
-        let tmp = dir.join(format!(".{name}.tmp"));
-        std::fs::File::create(&tmp)
-            .and_then(|mut f| f.write_all(text.as_bytes()))
-            .map_err(|e| Error::io(&tmp, e))?;
-        std::fs::rename(&tmp, &path).map_err(|e| Error::io(&path, e))?;
+        crate::output::write_atomic(&dir.join(name), text.as_bytes())?;
     }
     Ok(())
 }

@@ -122,6 +122,8 @@ drag_models! {
     SchillerNaumann in schiller_naumann,
 }
 
+pub mod terminal;
+
 /// Whole-body resistance for translation (kg/s) at the given relative speed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Resistance {

@@ -1,0 +1,273 @@
+//! `cylflow check CASE`: validates every input the run would read (the
+//! cloud, the mesh, the coupling settings and the solver's time control)
+//! and prints the scene and the numbers that decide its settings: the
+//! terminal velocity and relaxation time of each class, dt_p / tau_p, the
+//! particle Courant number and the sub-steps they need.
+
+use crate::collide::CollisionModel;
+use crate::config::CloudProperties;
+use crate::error::{Error, Result};
+use crate::exchange::Transport;
+use crate::physics::drag::GasState;
+use crate::physics::drag::terminal::{Settling, terminal_slip};
+use crate::scene::build_engine;
+use crate::times::display_time;
+use crate::turbulence::Dispersion;
+use std::path::Path;
+
+/// The bounds `cylflow check` sizes the sub-steps by: dt_p / tau_p (the
+/// drag is integrated exactly for a linear law, so any ratio is stable; 0.1
+/// keeps the error of its nonlinearity and of the gas changing over a step
+/// small) and the particle Courant number v_t dt_p / dx_min (at most half a
+/// cell per step, so that the locate walk and the wall sweep stay local).
+/// On the run-time-against-error fronts (README, `scripts/pareto`) the
+/// sub-steps these give (1 for the riser, the Goldschmidt bed and the packed
+/// bed) gave the same answers as more, within the noise.
+const SUB_STEP_BOUNDS: (f64, f64) = (0.1, 0.5);
+
+/// `cylflow check CASE`: validates every input and prints the scene.
+pub fn run(case: &Path) -> Result<()> {
+    let (engine, props) = build_engine(case, None, None)?;
+    let coupled = crate::coupled::transport_of(case)?;
+    let gp = engine.stages.gas_props;
+    println!("case        {}", case.display());
+    match &engine.stages.mesh {
+        Some(m) => {
+            let walls = m.wall_faces().count();
+            let b = m.bbox();
+            println!(
+                "mesh        {} cells, {} faces, {} wall faces, bounding box ({:.4} {:.4} {:.4}) .. ({:.4} {:.4} {:.4}) m",
+                m.n_cells(),
+                m.n_faces(),
+                walls,
+                b.min.x,
+                b.min.y,
+                b.min.z,
+                b.max.x,
+                b.max.y,
+                b.max.z
+            );
+        }
+        None => println!("mesh        none (unbounded analytic gas)"),
+    }
+    if coupled == Transport::None && props.run.is_none() {
+        return Err(Error::input(
+            CloudProperties::path(case),
+            "run",
+            "a frozen-gas run (transport none or no couplingProperties) needs \
+             `run { endTime ..; deltaT ..; writeInterval ..; }`",
+        ));
+    }
+    // The particle step: the fluid step over the sub-steps (coupled), or
+    // the frozen run's step over them.
+    let mut fluid_dt = props.run.as_ref().map(|r| r.delta_t);
+    if coupled != Transport::None {
+        // What a coupled run reads besides the cloud: the coupling settings
+        // (transport_of read them), the solver's time control, and the mesh
+        // that both sides must share.
+        let control = crate::coupled::ControlDict::read(case)?;
+        fluid_dt = Some(control.delta_t);
+        if engine.stages.mesh.is_none() {
+            return Err(crate::coupled::no_mesh_error(case, coupled));
+        }
+        println!(
+            "control     deltaT {} s to endTime {} s ({} fluid steps)",
+            display_time(control.delta_t),
+            display_time(control.end_time),
+            (control.end_time / control.delta_t).round()
+        );
+    }
+    println!(
+        "gas         rho = {} kg/m3, nu = {} m2/s, transport {}",
+        gp.rho,
+        gp.nu,
+        coupled.name()
+    );
+    let mu = gp.rho * gp.nu;
+    let g = props.gravity().norm();
+    let l_min = engine
+        .stages
+        .mesh
+        .as_ref()
+        .map(|m| m.bbox().extent().min())
+        .unwrap_or(f64::INFINITY);
+    // A coupled run takes `subSteps` particle steps per fluid step; a frozen
+    // run steps at its own deltaT (`subSteps` is per coupling step, and a
+    // frozen run has none).
+    let (dt_p, step_source) = if coupled != Transport::None {
+        (
+            fluid_dt.map(|dt| dt / props.sub_steps as f64),
+            format!("{} sub-steps", props.sub_steps),
+        )
+    } else {
+        (fluid_dt, "run.deltaT of the frozen gas".to_string())
+    };
+    // The smallest cell's edge, for the particles' Courant number.
+    let dx_min = engine.stages.mesh.as_ref().map(|m| {
+        m.cell_volumes()
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min)
+            .cbrt()
+    });
+    let mut total_mass = 0.0;
+    let mut number_density_sigma = 0.0;
+    // The fewest sub-steps that keep every class within the bounds of
+    // `SUB_STEP_BOUNDS` (coupled runs only).
+    let mut needed_sub_steps = 1usize;
+    let volume = engine
+        .stages
+        .mesh
+        .as_ref()
+        .map(|m| m.cell_volumes().iter().sum::<f64>());
+    for (ci, c) in engine.state.cloud.classes.iter().enumerate() {
+        let n = engine
+            .state
+            .cloud
+            .class
+            .iter()
+            .filter(|&&k| k as usize == ci)
+            .count();
+        total_mass += n as f64 * c.mass();
+        let (v_t, tau) = terminal_slip(
+            props.forces.drag_model,
+            c,
+            &GasState::new(1.0, gp.rho, mu),
+            g,
+            Settling::Averaged,
+        );
+        if c.is_sphere() {
+            println!(
+                "class {:<8} {n} spheres, d = {} m, rho_p = {} kg/m3, mass {:.4e} kg",
+                c.name,
+                c.diameter,
+                c.density,
+                c.mass()
+            );
+        } else {
+            println!(
+                "class {:<8} {n} cylinders, L = {} m, d = {} m (L/d = {:.2}), rho_p = {} kg/m3, \
+                 {} elements, mass {:.4e} kg, d_v = {:.4e} m",
+                c.name,
+                c.length,
+                c.diameter,
+                c.length / c.diameter,
+                c.density,
+                c.n_elements,
+                c.mass(),
+                c.equivalent_diameter()
+            );
+        }
+        println!(
+            "            terminal velocity {v_t:.4} m/s in still gas ({:?} drag, orientation \
+             average), relaxation time tau_p = {tau:.4e} s, Stokes number tau_p v_t / L_min = {:.3e}",
+            props.forces.drag_model,
+            tau * v_t / l_min
+        );
+        if let Some(dt) = dt_p {
+            // What decides the time step: the drag is integrated exactly
+            // (any dt / tau_p is stable, accurate below about 0.1), the
+            // particles should cross at most one cell per step for the
+            // locate and the walls to stay cheap (Courant below 1).
+            let courant = dx_min.map_or(String::new(), |dx| {
+                format!(
+                    ", particle Courant v_t dt_p / dx_min = {:.3e} (dx_min = {dx:.3e} m)",
+                    v_t * dt / dx
+                )
+            });
+            println!(
+                "            time step dt_p = {} s ({step_source}): dt_p / tau_p = {:.3e}{courant}",
+                display_time(dt),
+                dt / tau
+            );
+        }
+        if let (Some(dt), Some(dx), true) = (fluid_dt, dx_min, coupled != Transport::None) {
+            let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
+            let n = (dt / (max_ratio * tau))
+                .max(v_t * dt / (max_courant * dx))
+                .ceil();
+            if n.is_finite() && n >= 1.0 {
+                needed_sub_steps = needed_sub_steps.max(n.min(1e6) as usize);
+            }
+        }
+        if let Some(v) = volume {
+            let (h, r) = (0.5 * (c.length - c.diameter).max(0.0), 0.5 * c.diameter);
+            number_density_sigma +=
+                n as f64 / v * crate::collide::geometry::mean_cross_section(h, r, h, r);
+        }
+    }
+    println!(
+        "particles   {} {}, {} elements, total mass {:.4e} kg",
+        engine.state.cloud.len(),
+        engine.state.cloud.noun(),
+        engine.state.cloud.n_elements_total(),
+        total_mass
+    );
+    if coupled != Transport::None && dx_min.is_some() {
+        let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
+        let advice = match needed_sub_steps.cmp(&props.sub_steps) {
+            std::cmp::Ordering::Less => "fewer would do",
+            std::cmp::Ordering::Equal => "as set",
+            std::cmp::Ordering::Greater => "more than set: raise subSteps",
+        };
+        println!(
+            "sub-steps   {} set, {needed_sub_steps} needed for dt_p / tau_p <= {max_ratio} and \
+             particle Courant <= {max_courant} in every class ({advice})",
+            props.sub_steps
+        );
+    }
+    if volume.is_some() && number_density_sigma > 0.0 {
+        // Kinetic theory: f = n sigma <g> per particle (physics.md), with the
+        // domain-mean number density and the mean cross-section of randomly
+        // oriented pairs; <g> is set by the flow, so the rate is given per m/s.
+        println!(
+            "collisions  expected {:.3e} per particle per second per m/s of mean relative speed \
+             (n sigma, domain average)",
+            number_density_sigma
+        );
+    }
+    let stages = [
+        ("locate", engine.stages.mesh.is_some()),
+        ("gather", true),
+        ("forces", true),
+        ("integrate", true),
+        (
+            "collide",
+            props.collisions.collision_model != CollisionModel::None
+                && engine.state.cloud.len() > 1,
+        ),
+        ("packing", engine.stages.packing.is_some()),
+        ("walls", !engine.stages.walls.is_empty()),
+        (
+            "turbulence",
+            !matches!(engine.stages.dispersion, Dispersion::None(_)),
+        ),
+        ("deposit", coupled != Transport::None),
+    ];
+    if let Some(p) = &engine.stages.packing {
+        let rho_max = engine
+            .state
+            .cloud
+            .classes
+            .iter()
+            .map(|c| c.density)
+            .fold(0.0, f64::max);
+        let cap = p.stress_cap(rho_max);
+        println!(
+            "packing     {:?}; the stress is used up to {:.4e} Pa (the hydrostatic stress of a \
+             bed at close packing filling the mesh's height), reached at theta = {:.5}",
+            p.model,
+            cap,
+            p.model.fraction_at(cap)
+        );
+    }
+    let on: Vec<&str> = stages.iter().filter(|s| s.1).map(|s| s.0).collect();
+    let off: Vec<&str> = stages.iter().filter(|s| !s.1).map(|s| s.0).collect();
+    println!(
+        "stages      run: {}; skipped: {}",
+        on.join(", "),
+        off.join(", ")
+    );
+    println!("check       all inputs are valid");
+    Ok(())
+}
