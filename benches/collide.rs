@@ -7,8 +7,8 @@
 //! collisions per second follow from the time per call.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use cylflow::collide::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
-use cylflow::collide::{CollisionCells, CollisionSettings, CollisionStage};
+use cylflow::contacts::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
+use cylflow::contacts::{CollisionCells, CollisionSettings, CollisionStage};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;

@@ -16,7 +16,7 @@
 //!
 //! `cargo bench --bench dense_bed`; `CYLFLOW_BENCH_BLOCKS` blocks (default 20).
 
-use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
+use cylflow::contacts::{CollisionModel, CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
 use cylflow::packing::Packing;

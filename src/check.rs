@@ -4,8 +4,8 @@
 //! terminal velocity and relaxation time of each class, dt_p / tau_p, the
 //! particle Courant number and the sub-steps they need.
 
-use crate::collide::CollisionModel;
 use crate::config::CloudProperties;
+use crate::contacts::CollisionModel;
 use crate::error::{Error, Result};
 use crate::exchange::Transport;
 use crate::physics::drag::GasState;
@@ -193,7 +193,7 @@ pub fn run(case: &Path) -> Result<()> {
         if let Some(v) = volume {
             let (h, r) = (0.5 * (c.length - c.diameter).max(0.0), 0.5 * c.diameter);
             number_density_sigma +=
-                n as f64 / v * crate::collide::geometry::mean_cross_section(h, r, h, r);
+                n as f64 / v * crate::contacts::geometry::mean_cross_section(h, r, h, r);
         }
     }
     println!(

@@ -39,9 +39,9 @@ pub struct CloudProperties {
     #[serde(default)]
     pub forces: crate::physics::ForceSettings,
     #[serde(default)]
-    pub collisions: crate::collide::CollisionSettings,
+    pub collisions: crate::contacts::CollisionSettings,
     #[serde(default)]
-    pub walls: crate::walls::WallSettings,
+    pub walls: crate::contacts::walls::WallSettings,
     /// Particle normal stress for dense beds ([`crate::physics::solids_stress`]).
     #[serde(default)]
     pub solids_stress: crate::physics::solids_stress::SolidsStressDict,

@@ -145,7 +145,7 @@ fn bodies_overlap(cloud: &Cloud, i: usize, j: usize) -> bool {
     }
     let (ai, aj) = (cloud.axis(i), cloud.axis(j));
     let (hi, hj) = (0.5 * ci.length * ai, 0.5 * cj.length * aj);
-    let (s, t) = crate::collide::geometry::closest_params_segments(
+    let (s, t) = crate::contacts::geometry::closest_params_segments(
         &(cloud.pos[i] - hi),
         &(2.0 * hi),
         &(cloud.pos[j] - hj),

@@ -9,7 +9,8 @@
 //!
 //! Module map (one stage of the particle step each, see [`pipeline`]):
 //! - [`foam`]: the OpenFOAM file formats (dictionaries through serde, polyMesh, fields).
-//! - [`mesh`]: cell geometry as OpenFOAM computes it, point location, wall faces.
+//! - [`mesh`]: cell geometry as OpenFOAM computes it, point location, wall
+//!   faces, elements sorted by cell.
 //! - [`config`]: the case settings under `constant/`.
 //! - [`state`]: the particle state, structure of arrays.
 //! - [`block`]: a contiguous range of particles as disjoint views of the
@@ -17,9 +18,9 @@
 //! - [`gas`]: the gas fields the particles see (frozen or from the exchange).
 //! - [`physics`]: element placement, drag models, per-element forces, torques.
 //! - [`dynamics`]: translation and rotation integrators (quaternions), Euler angles.
-//! - [`collide`]: the impulse law and the Nanbu pairing between cylinders.
+//! - [`contacts`]: the impulse law, the Nanbu pairing between particles and
+//!   the impacts on the mesh's wall faces and plates.
 //! - [`packing`]: the limited solids-stress correction of dense beds.
-//! - [`walls`]: particle-wall impacts on the mesh's wall faces.
 //! - [`turbulence`]: the gas velocity fluctuations the elements see.
 //! - [`coupling`]: per-cell volume fraction, drag and turbulence sources.
 //! - [`exchange`]: the shared-memory and file transports of `openfoam/EXCHANGE.md`.
@@ -27,7 +28,8 @@
 //! - [`report`]: statistics of finished runs (`cylflow bed-report`).
 //! - [`post`]: the riser statistics of a finished run (`cylflow post`).
 //!
-//! Driving a run: [`app`] dispatches the commands; [`scene`] builds the
+//! Driving a run: [`app`] dispatches the commands ([`check`] validates a
+//! case); [`scene`] builds the
 //! engine from a case (mesh, gas, particles, stages) and holds what both
 //! runs share (progress, output, the checkpoint's engine state); [`frozen`]
 //! runs it in a frozen gas, [`coupled`] with cylflowFoam. [`times`] prints
@@ -42,8 +44,8 @@
 pub mod app;
 pub mod block;
 pub mod check;
-pub mod collide;
 pub mod config;
+pub mod contacts;
 pub mod coupled;
 pub mod coupling;
 pub mod dynamics;
@@ -67,4 +69,3 @@ pub mod solver_process;
 pub mod state;
 pub mod times;
 pub mod turbulence;
-pub mod walls;

@@ -4,8 +4,8 @@
 //! pieces both the frozen and the coupled run drive it with (progress,
 //! output, the checkpoint's engine state).
 
-use crate::collide::CollisionStage;
 use crate::config::{CloudProperties, GasKind, InjectionKind, VolumeFraction};
+use crate::contacts::CollisionStage;
 use crate::coupling::{CouplingSettings, Deposit, Spreading};
 use crate::error::{Error, Result};
 use crate::gas::{Analytic, CellFields, GasProperties, GasSource};

@@ -1,11 +1,11 @@
 //! The impulse law: conservation, the sphere stick-slide threshold, energy
 //! never increasing over random bodies, and the contact sampling geometry.
 
-use cylflow::collide::geometry::{
+use cylflow::contacts::geometry::{
     Capsule, axis_gap, cross_section, excluded_surface_area, mean_cross_section,
     sample_surface_contact,
 };
-use cylflow::collide::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
+use cylflow::contacts::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
 use cylflow::state::{Quat, Vec3};
 use nalgebra::Matrix3;
 use rand::{RngExt, SeedableRng};
@@ -97,7 +97,7 @@ fn sphere(m: f64, r: f64, v: Vec3, w: Vec3, arm: Vec3) -> Body {
 }
 
 /// Collide b1, b2 at normal n (2 -> 1); returns the impact.
-fn collide(b1: &mut Body, b2: &mut Body, n: &Vec3, law: &ImpactLaw) -> cylflow::collide::Impact {
+fn collide(b1: &mut Body, b2: &mut Body, n: &Vec3, law: &ImpactLaw) -> cylflow::contacts::Impact {
     let k = collision_matrix(&b1.contact(), &b2.contact());
     let u = b1.point_vel() - b2.point_vel();
     let imp = resolve(&k, &u, n, law);

@@ -2,7 +2,7 @@
 //! spheres, Haff's law, the cooling of rough cylinders, and bitwise identical
 //! results on 1 and 2 threads.
 
-use cylflow::collide::{BodyShape, CollisionCells, CollisionSettings, CollisionStage};
+use cylflow::contacts::{BodyShape, CollisionCells, CollisionSettings, CollisionStage};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -221,7 +221,7 @@ fn cooling_cylinders_reach_constant_energy_ratio_and_t_minus_2() {
     let side: f64 = 0.1; // 8^3 cells of 12.5 mm: ~8 cylinders per cell
     let class = cylinder_class();
     let shape = BodyShape::of(&class);
-    let sigma = cylflow::collide::mean_cross_section(
+    let sigma = cylflow::contacts::mean_cross_section(
         shape.half_len,
         shape.radius,
         shape.half_len,

@@ -1,10 +1,10 @@
 //! Settings validation and run-time input errors name the entry and what
 //! was expected (no panics on user input).
 
-use cylflow::collide::{CollisionCells, CollisionSettings, CollisionStage};
+use cylflow::contacts::walls::{WallPolygon, WallSet, WallSettings};
+use cylflow::contacts::{CollisionCells, CollisionSettings, CollisionStage};
 use cylflow::error::Error;
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
-use cylflow::walls::{WallPolygon, WallSet, WallSettings};
 use std::path::Path;
 
 fn entry_of(e: Error) -> (String, String) {

@@ -9,7 +9,7 @@
 //! with and without collisions, with turbulent dispersion (whose gather
 //! over all particles splits the pass).
 
-use cylflow::collide::{CollisionSettings, CollisionStage};
+use cylflow::contacts::{CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
 use cylflow::mesh::{Mesh, Patch, PatchKind};
 use cylflow::physics::DragModelName;

@@ -12,7 +12,7 @@
 //! above the plate, and no sphere may overlap a wall or the plate by more
 //! than round-off.
 
-use cylflow::collide::{CollisionModel, CollisionSettings, CollisionStage};
+use cylflow::contacts::{CollisionModel, CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource};
 use cylflow::mesh::Mesh;
 use cylflow::packing::Packing;

@@ -2,9 +2,9 @@
 //! a tilted cylinder hitting on its rim, and no tunnelling at 20 m/s in a
 //! thin box made of mesh-like polygon faces.
 
-use cylflow::collide::BodyShape;
+use cylflow::contacts::BodyShape;
+use cylflow::contacts::walls::{WallPolygon, WallSet, WallSettings, support_arm};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
-use cylflow::walls::{WallPolygon, WallSet, WallSettings, support_arm};
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_xoshiro::Xoshiro256PlusPlus;

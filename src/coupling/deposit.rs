@@ -1,13 +1,14 @@
 //! The deposit stage in one call: bins, volume fraction, momentum exchange
 //! and turbulence sources, written into the import view.
 
-use super::bins::{CellBins, ElementRecord};
+use super::ElementRecord;
 use super::momentum::momentum_exchange;
 use super::sources::k_epsilon_sources;
 use super::volume::{
     CellNeighbours, Spreading, count_solid_volume, gas_fraction, spread_solid_volume,
 };
 use crate::error::{Error, Result};
+use crate::mesh::bins::CellBins;
 use crate::state::Vec3;
 
 /// Settings of the coupling stage (from `constant/couplingProperties`).

@@ -10,7 +10,7 @@
 //!
 //! Stages (all writing into caller-provided slices, no allocation once the
 //! reusable buffers have grown to the problem size):
-//! - [`bins`]: a counting sort of the elements by cell (CSR). Every per-cell
+//! - [`crate::mesh::bins`]: a counting sort of the elements by cell (CSR). Every per-cell
 //!   reduction runs over the elements of its cell in ascending element index,
 //!   so the results are bit-identical for any number of rayon threads.
 //! - [`volume`]: solid volume per cell by counting, optional conservative
@@ -20,18 +20,31 @@
 //! - [`sources`]: the two-way k-epsilon sources S_k = <u'.f>, S_eps = C_eps3 eps/k S_k.
 //! - [`deposit`]: the whole stage in one call ([`Deposit::run`]).
 
-pub mod bins;
 pub mod deposit;
 pub mod momentum;
 pub mod sources;
 pub mod volume;
 
-pub use bins::{CellBins, ElementRecord};
+pub use crate::mesh::bins::CellBins;
 pub use deposit::{CellFields, CouplingSettings, Deposit, DepositStats, ElementData, GasCells};
 pub use momentum::{MomentumBalance, momentum_balance};
 pub use volume::{CellNeighbours, Spreading};
 
-use crate::state::Cloud;
+use crate::state::{Cloud, Vec3};
+
+/// What one element deposits, packed in cell order by [`CellBins::pack`]
+/// (64 bytes: one cache line).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ElementRecord {
+    /// Element volume (m3).
+    pub volume: f64,
+    /// Implicit drag coefficient beta_e (kg/s).
+    pub beta: f64,
+    /// Drag on the element F_e (N).
+    pub drag: Vec3,
+    /// Gas velocity fluctuation it saw (m/s).
+    pub fluct: Vec3,
+}
 
 /// Per-element volume (m3) of every element of `cloud`, into a reusable buffer
 /// (resized, never shrunk, so that a steady run does not allocate).

@@ -29,7 +29,8 @@
 
 use rayon::prelude::*;
 
-use super::bins::{CellBins, ElementRecord, NO_CELL};
+use super::ElementRecord;
+use crate::mesh::bins::{CellBins, NO_CELL};
 use crate::state::Vec3;
 
 /// Fill `ksl` (n) and `us` (3n, interleaved) from the element drag (records

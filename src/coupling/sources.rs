@@ -52,7 +52,8 @@
 
 use rayon::prelude::*;
 
-use super::bins::{CellBins, ElementRecord};
+use super::ElementRecord;
+use crate::mesh::bins::CellBins;
 
 /// S_k (W/m3) of one cell from its elements' records (fluctuation and drag).
 pub fn turbulence_source_density(records: &[ElementRecord], vol: f64) -> f64 {

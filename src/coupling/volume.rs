@@ -3,8 +3,9 @@
 
 use rayon::prelude::*;
 
-use super::bins::{CellBins, ElementRecord};
+use super::ElementRecord;
 use crate::error::{Error, Result};
+use crate::mesh::bins::CellBins;
 
 /// Face neighbours of every cell as CSR (`offsets.len() == n_cells + 1`).
 ///

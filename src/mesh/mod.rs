@@ -8,6 +8,7 @@
 //! boundary face `S_f` points out of the domain. Faces `0..n_internal_faces()`
 //! are internal, the rest belong to the patches in order.
 
+pub mod bins;
 mod box_mesh;
 mod geometry;
 mod locate;

@@ -9,9 +9,9 @@
 //! 3. forces    ([`crate::physics`]): element drag, pressure gradient,
 //!    buoyancy, summed to a force and a torque about the centroid;
 //! 4. integrate ([`crate::dynamics`]): 6-DOF rigid dynamics, quaternions;
-//! 5. collide   ([`crate::collide`]): modified Nanbu pairing, rigid impacts;
+//! 5. collide   ([`crate::contacts`]): modified Nanbu pairing, rigid impacts;
 //!    then the packing correction of dense beds ([`crate::packing`]);
-//! 6. walls     ([`crate::walls`]): impacts on the mesh's wall faces, for the
+//! 6. walls     ([`crate::contacts::walls`]): impacts on the mesh's wall faces, for the
 //!    coming drift (so that nothing tunnels), then the drift;
 //! 7. deposit   ([`crate::coupling`]): once per coupling step, the per-cell
 //!    volume fraction, Ksl, Us and k-epsilon sources for the gas.
@@ -23,7 +23,7 @@
 //! clock, what a checkpoint holds), the stages with their settings
 //! ([`Stages`]), the options of the step ([`StepOptions`]), the run's
 //! report ([`RunReport`]) and a workspace of scratch buffers sized once.
-//! [`Engine::step`] runs the step's plan ([`schedule`]): passes over blocks
+//! [`Engine::step`] runs the step's plan (`schedule.rs`): passes over blocks
 //! of particles for the stages that read only their own particle, and
 //! between them the stages that need all particles at once.
 
@@ -38,7 +38,8 @@ pub use outflow::Outflow;
 pub use setup::EngineSetup;
 pub use stats::{RunCounters, RunReport, StageTimes};
 
-use crate::collide::CollisionStage;
+use crate::contacts::CollisionStage;
+use crate::contacts::walls::{WallSet, WallSettings, WallStats};
 use crate::coupling::{CellFields, CellNeighbours, Deposit, DepositStats, ElementData, GasCells};
 use crate::error::{Error, Result};
 use crate::gas::{CellGas, GasProperties, GasSource, Interpolation};
@@ -46,7 +47,6 @@ use crate::mesh::Mesh;
 use crate::physics::{ForceCtx, ForceSettings, ForceWorkspace, GasAt, GasSample};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
-use crate::walls::{WallSet, WallSettings, WallStats};
 use outflow::StepAt;
 use schedule::{BlockParts, BlockStage, Item, Needs, Pass, PassCtx, Plan};
 use std::time::Instant;
@@ -113,7 +113,7 @@ pub struct StepOptions {
     /// frozen-gas run never: 48 bytes per element and step not written.
     pub keep_element_forces: bool,
     /// Run several block stages in one pass over the blocks of particles
-    /// ([`schedule`]); false runs one stage per pass ("staged"). The
+    /// (`schedule.rs`); false runs one stage per pass ("staged"). The
     /// numbers are the same either way (tests and benchmarks compare).
     pub fuse_stages: bool,
 }
@@ -218,7 +218,7 @@ impl Engine {
         &self.state.cloud
     }
 
-    /// What the step needs this time (see [`schedule`]).
+    /// What the step needs this time (see `schedule.rs`).
     fn needs(&self, dt: f64) -> Needs {
         Needs {
             fuse: self.options.fuse_stages,
@@ -238,7 +238,7 @@ impl Engine {
     /// change times dt), and the particles move last. The wall stage sweeps
     /// the very displacement the particle then makes, whatever force caused
     /// it, so no centroid crosses a wall or a plate
-    /// ([`crate::walls::WallChunk`]).
+    /// ([`crate::contacts::walls::WallChunk`]).
     ///
     /// On an error the particle state is partly advanced (some particles
     /// or blocks of particles may have moved, others not), so a run stops
@@ -285,7 +285,7 @@ impl Engine {
         Ok(())
     }
 
-    /// One pass over the blocks of particles (see [`schedule`]); its
+    /// One pass over the blocks of particles (see `schedule.rs`); its
     /// stages' timers get their shares of its wall-clock time.
     fn blocks(&mut self, pass: Pass, dt: f64) -> Result<WallStats> {
         let at = self.step_at();
@@ -358,7 +358,7 @@ impl Engine {
     }
 
     /// Stage 5: the collisions, their impulses into the coming drift.
-    fn collide(&mut self, dt: f64) -> Result<crate::collide::CollisionStats> {
+    fn collide(&mut self, dt: f64) -> Result<crate::contacts::CollisionStats> {
         self.stages.collisions.run_before_drift(
             &mut self.state.cloud,
             &self.work.cell_volumes,
@@ -438,7 +438,7 @@ impl Engine {
                 "; {} drifts stopped at a wall (still crossing after {} impacts in one step, \
                  or between the sweep's samples; the velocity into the wall reflected)",
                 c.wall_stops,
-                crate::walls::MAX_HITS_PER_STEP
+                crate::contacts::walls::MAX_HITS_PER_STEP
             );
         }
         line

@@ -24,12 +24,12 @@
 use super::outflow::{Outflow, StepAt, apply_outflow};
 use super::stats::RunCounters;
 use crate::block::{self, Block, ElementBeta, Linearisation};
+use crate::contacts::walls::{WallChunk, WallSet, WallSettings, WallStats};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::physics::drag::ClassConstants;
 use crate::physics::{ForceCtx, GasAt};
 use crate::state::{Cloud, Vec3};
-use crate::walls::{WallChunk, WallSet, WallSettings, WallStats};
 use std::time::{Duration, Instant};
 
 /// A stage that works on a block of particles, in step order.

@@ -6,7 +6,8 @@ use super::clock::Clock;
 use super::outflow::Outflow;
 use super::stats::RunReport;
 use super::{Engine, ParticleState, Stages, StepOptions, Workspace};
-use crate::collide::CollisionStage;
+use crate::contacts::CollisionStage;
+use crate::contacts::walls::{WallSet, WallSettings};
 use crate::coupling::{CellNeighbours, Deposit};
 use crate::error::{Error, Result};
 use crate::gas::{GasProperties, GasSource, Interpolation};
@@ -14,13 +15,12 @@ use crate::mesh::Mesh;
 use crate::physics::{ForceSettings, ForceWorkspace, GasSample};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::Dispersion;
-use crate::walls::{WallSet, WallSettings};
 
 /// A particle-only plane as a wall polygon: the square in the plane, centred
 /// on the point nearest the mesh centre, whose side is twice the mesh's
 /// diagonal, so that it spans any cross-section of the mesh. Its outward
 /// normal points away from the particles.
-fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::walls::WallPolygon {
+fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPolygon {
     let (lo, hi) = m.points().iter().fold(
         (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
         |(lo, hi), q| (lo.inf(q), hi.sup(q)),
@@ -36,7 +36,7 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::walls::WallPolygon {
     };
     let t1 = n.cross(&e).normalize();
     let t2 = n.cross(&t1);
-    crate::walls::WallPolygon {
+    crate::contacts::walls::WallPolygon {
         vertices: [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
             .iter()
             .map(|&(a, b)| centre + half * (a * t1 + b * t2))
@@ -96,8 +96,8 @@ impl EngineSetup {
             wall_settings: WallSettings::default(),
             dispersion: Dispersion::None(Default::default()),
             collisions: CollisionStage::new(
-                crate::collide::CollisionSettings {
-                    collision_model: crate::collide::CollisionModel::None,
+                crate::contacts::CollisionSettings {
+                    collision_model: crate::contacts::CollisionModel::None,
                     ..Default::default()
                 },
                 n_cells,
@@ -116,9 +116,9 @@ impl Engine {
     pub fn new(s: EngineSetup) -> Result<Self> {
         let walls = match &s.mesh {
             Some(m) => {
-                let mut polys: Vec<crate::walls::WallPolygon> = m
+                let mut polys: Vec<crate::contacts::walls::WallPolygon> = m
                     .wall_faces()
-                    .map(|f| crate::walls::WallPolygon {
+                    .map(|f| crate::contacts::walls::WallPolygon {
                         vertices: f.vertices().collect(),
                         centre: f.centre,
                         normal_out: f.normal,
@@ -142,7 +142,7 @@ impl Engine {
                         // A boundary face's area vector points out of its
                         // owner cell, out of the domain.
                         let a = m.face_areas()[f];
-                        polys.push(crate::walls::WallPolygon {
+                        polys.push(crate::contacts::walls::WallPolygon {
                             vertices: m
                                 .face(f as u32)
                                 .iter()
@@ -161,7 +161,7 @@ impl Engine {
                     .cloud
                     .classes
                     .iter()
-                    .map(|c| crate::collide::BodyShape::of(c).bounding_radius())
+                    .map(|c| crate::contacts::BodyShape::of(c).bounding_radius())
                     .fold(0.0, f64::max);
                 if reach > 0.0 {
                     set.index_mesh_cells(m, 2.0 * reach);

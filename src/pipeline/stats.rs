@@ -1,10 +1,10 @@
 //! What a run did: the wall-clock time of each stage and the counters of
 //! the impulse stages, for the end-of-run log.
 
-use crate::collide::CollisionStats;
+use crate::contacts::CollisionStats;
+use crate::contacts::walls::WallStats;
 use crate::packing::PackingStats;
 use crate::state::Vec3;
-use crate::walls::WallStats;
 use std::time::Duration;
 
 /// Wall-clock time spent in each stage since the start of the run.
@@ -85,13 +85,13 @@ pub struct RunCounters {
     /// back into the injection region (a riser's return leg).
     pub recycled: u64,
     /// Steps that ran two or more stages in one pass over the blocks of
-    /// particles ([`super::schedule`]).
+    /// particles (`pipeline/schedule.rs`).
     pub fused_steps: u64,
     /// Conjugate-gradient iterations of the packing's stress solve, and the
     /// largest velocity correction it made (m/s; [`crate::packing`]).
     pub packing_iterations: u64,
     pub packing_max_correction: f64,
-    /// Drifts the wall stage had to stop ([`crate::walls::WallStats::stopped`]).
+    /// Drifts the wall stage had to stop ([`crate::contacts::walls::WallStats::stopped`]).
     pub wall_stops: u64,
     /// The momentum the walls and plates gave the particles (kg m/s): their
     /// impacts, and their packing contacts with the cells' solids.

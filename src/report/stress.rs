@@ -31,7 +31,8 @@
 //! The short variant (`--short`, the CI test) runs every scene with fewer
 //! steps and particles; the full one gives the README's table.
 
-use crate::collide::{CollisionModel, CollisionSettings, CollisionStage};
+use crate::contacts::walls::WallSettings;
+use crate::contacts::{CollisionModel, CollisionSettings, CollisionStage};
 use crate::dynamics::advance;
 use crate::error::{Error, Result};
 use crate::gas::{CellFields, GasProperties, GasSource};
@@ -41,7 +42,6 @@ use crate::physics::drag::terminal::{Settling, terminal_slip};
 use crate::physics::drag::{DragModelName, GasState};
 use crate::pipeline::{Engine, EngineSetup};
 use crate::state::{Cloud, ParticleClass, Quat, Vec3};
-use crate::walls::WallSettings;
 use rand::{RngExt, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 use std::path::Path;
@@ -302,7 +302,7 @@ fn collisions(e: f64, mu: f64, aspect: f64, steps: u64, short: bool) -> Result<V
     let class = class_of(aspect, 1.2e-9, 1000.0, 3);
     let fraction = if short { 0.1 } else { 0.3 };
     let n = (fraction * side.powi(3) / class.volume()).round() as usize;
-    let reach = crate::collide::BodyShape::of(&class).bounding_radius();
+    let reach = crate::contacts::BodyShape::of(&class).bounding_radius();
     let mesh = Mesh::box_mesh([4, 4, 4], [0.0; 3], [side; 3])?;
     let mut cloud = Cloud {
         classes: vec![class],

@@ -1,6 +1,6 @@
 //! Particle-wall impacts on the mesh's wall faces (or on planes, for tests),
 //! resolved with the same impulse law as particle-particle impacts
-//! ([`crate::collide::impulse`]): the wall is a body of infinite mass.
+//! ([`crate::contacts::impulse`]): the wall is a body of infinite mass.
 //!
 //! Contact geometry: the true flat-ended cylinder (or the sphere of a class
 //! with `length == 0`). Against a wall of outward normal n the first point
@@ -32,8 +32,8 @@
 //! faces listed in the cells of its swept bounding box (centroid path grown
 //! by the bounding radius plus the rotation sweep).
 
-use crate::collide::BodyShape;
-use crate::collide::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
+use crate::contacts::BodyShape;
+use crate::contacts::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Vec3};
 use rayon::prelude::*;

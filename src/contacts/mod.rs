@@ -1,6 +1,8 @@
-//! Collisions between particles: the rigid impact law ([`impulse`]), the
-//! contact geometry and cross-section ([`geometry`]) and the stochastic
-//! pairing of the modified Nanbu (Babovsky) method ([`nanbu`]).
+//! Contacts: the rigid impact law ([`impulse`]) that both kinds share, and
+//! its two uses, collisions between particles (the contact geometry and
+//! cross-section, [`geometry`], and the stochastic pairing of the modified
+//! Nanbu (Babovsky) method, [`nanbu`]) and impacts on the walls and plates
+//! ([`walls`]).
 //!
 //! The paper (section 2) treats inter-particle collisions "by using the
 //! Rigid Impact Dynamics and modified Nanbu collision method"; the models
@@ -18,6 +20,7 @@
 pub mod geometry;
 pub mod impulse;
 pub mod nanbu;
+pub mod walls;
 
 pub use geometry::{
     Capsule, Contact, cross_section, excluded_surface_area, mean_cross_section,

@@ -1,8 +1,7 @@
 //! Elements sorted by cell (compressed sparse rows), built by a counting sort
-//! into reusable buffers.
+//! into reusable buffers: the per-cell sums of the deposit read them.
 
 use crate::error::{Error, Result};
-use crate::state::Vec3;
 
 /// Marker of an element that is outside the mesh (see `Cloud::elem_cell`).
 pub const NO_CELL: u32 = u32::MAX;
@@ -109,18 +108,4 @@ impl CellBins {
     pub fn n_outside(&self) -> usize {
         self.n_outside
     }
-}
-
-/// What one element deposits, packed in cell order by [`CellBins::pack`]
-/// (64 bytes: one cache line).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct ElementRecord {
-    /// Element volume (m3).
-    pub volume: f64,
-    /// Implicit drag coefficient beta_e (kg/s).
-    pub beta: f64,
-    /// Drag on the element F_e (N).
-    pub drag: Vec3,
-    /// Gas velocity fluctuation it saw (m/s).
-    pub fluct: Vec3,
 }
