@@ -212,18 +212,31 @@ fn pass(first: &[BlockStage], more: &[BlockStage]) -> Pass {
     Pass(Pass::of(first).0 | Pass::of(more).0)
 }
 
-/// Particles per block: at least 16 blocks per thread, so that a thread
-/// that starts late (waking a sleeping worker took 25-35 us on the 2-core
-/// test machine) or finishes early steals blocks from the other instead of
-/// waiting for it (and falls asleep less often at the end of a pass), and
-/// between 32 and 256 cylinders (of 4 elements, 6-50 us of work: far above
-/// the cost of a task, and at most ~90 kB of particle and element data,
-/// which stays in the cache from the locate to the walls). Measured with
-/// step_best, 1e3 cylinders on 2 threads: blocks of 256 gave 25 M
-/// element-steps/s, of 64 gave 29-38 M; 1e4: 31 and 40 M; criterion, 1e3
-/// on 2 threads, blocks of 125 / 64 / 32: 35-40 / 36-39 / 38-40 M.
-pub fn leaf_size(n: usize, threads: usize) -> usize {
-    (n / (16 * threads.max(1))).clamp(32, 256)
+/// Particles per block of a pass. A pass of several stages: at least 16
+/// blocks per thread, so that a thread that starts late (waking a sleeping
+/// worker took 25-35 us on the 2-core test machine) or finishes early
+/// steals blocks from the other instead of waiting for it (and falls asleep
+/// less often at the end of a pass), and between 32 and 256 cylinders (of 4
+/// elements, 6-50 us of work: far above the cost of a task, and at most
+/// ~90 kB of particle and element data, which stays in the cache from the
+/// locate to the walls). Measured with step_best, 1e3 cylinders on 2
+/// threads: blocks of 256 gave 25 M element-steps/s, of 64 gave 29-38 M;
+/// 1e4: 31 and 40 M; criterion, 1e3 on 2 threads, blocks of 125 / 64 / 32:
+/// 35-40 / 36-39 / 38-40 M.
+///
+/// A pass of the walls alone (after the collisions or the packing) takes
+/// blocks of 2048: most particles leave the wall stage at its broad phase,
+/// tens of ns each, and blocks of 256 cost the dense bed 2 ns per
+/// particle-step more in tasks (16.5 against 14.6 ns, one thread); a pass
+/// of the locate alone (before a gather) 1024, ~10 us of work.
+pub fn leaf_size(pass: Pass, n: usize, threads: usize) -> usize {
+    if pass == Pass::of(&[BlockStage::Walls]) {
+        2048
+    } else if pass == Pass::of(&[BlockStage::Locate]) {
+        1024
+    } else {
+        (n / (16 * threads.max(1))).clamp(32, 256)
+    }
 }
 
 /// What a pass reads besides the blocks: the mesh (None: an unbounded
@@ -337,7 +350,7 @@ impl<G: GasAt> PassCtx<'_, G> {
             drift,
         } = parts;
         let all = Block::of(cloud, lin, elem_beta, drift)?;
-        let leaf = leaf_size(all.len(), rayon::current_num_threads());
+        let leaf = leaf_size(self.pass, all.len(), rayon::current_num_threads());
         let mut out = block::for_each(all, leaf, &|b| self.leaf(b), &PassOut::sum)?;
         if !out.stopped.is_empty() {
             let mesh = self.mesh.ok_or_else(|| {
