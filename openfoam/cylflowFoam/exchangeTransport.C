@@ -91,8 +91,21 @@ void Foam::exchangeTransport::putScalars
     ex::put<std::uint32_t>(h, ex::offset::interval, s.interval);
     ex::put<double>(h, ex::offset::couplingDt, s.couplingDt);
     ex::put<double>(h, ex::offset::endTime, s.endTime);
-    ex::put<std::uint32_t>(h, ex::offset::flags, s.flags);
-    ex::putText(h, ex::offset::timeName, ex::timeNameBytes, s.timeName);
+    putTimeFields(h, s.time, s.flags, s.timeName);
+}
+
+
+void Foam::exchangeTransport::putTimeFields
+(
+    unsigned char* h,
+    const double time,
+    const std::uint32_t flags,
+    const std::string& timeName
+)
+{
+    ex::put<double>(h, ex::offset::time, time);
+    ex::put<std::uint32_t>(h, ex::offset::flags, flags);
+    ex::putText(h, ex::offset::timeName, ex::timeNameBytes, timeName);
 }
 
 

@@ -85,6 +85,15 @@ protected:
         //- The export scalars into a header
         static void putScalars(unsigned char* h, const exportScalars& s);
 
+        //- A time, the flags and the time's name into a header
+        static void putTimeFields
+        (
+            unsigned char* h,
+            const double time,
+            const std::uint32_t flags,
+            const std::string& timeName
+        );
+
         //- Last will: arm it for a segment (shm) or a status file
         static void armLastWill
         (

@@ -274,10 +274,7 @@ void Foam::fileTransport::putTime
     const std::string& timeName
 )
 {
-    unsigned char* h = header_.data();
-    ex::put<double>(h, ex::offset::time, time);
-    ex::put<std::uint32_t>(h, ex::offset::flags, flags);
-    ex::putText(h, ex::offset::timeName, ex::timeNameBytes, timeName);
+    putTimeFields(header_.data(), time, flags, timeName);
 }
 
 

@@ -214,9 +214,7 @@ void Foam::shmTransport::putTime
     {
         return;
     }
-    ex::put<double>(segment_, ex::offset::time, time);
-    ex::put<std::uint32_t>(segment_, ex::offset::flags, flags);
-    ex::putText(segment_, ex::offset::timeName, ex::timeNameBytes, timeName);
+    putTimeFields(segment_, time, flags, timeName);
 }
 
 

@@ -26,10 +26,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
         let centroid_cell = mesh.locate(&b.pos[k], hint).unwrap_or(u32::MAX);
         b.cell[k] = centroid_cell;
         lost += usize::from(centroid_cell == u32::MAX);
-        let cl = classes.get(b.class[k] as usize).ok_or_else(|| {
-            Error::Runtime(format!("locate: particle {} of unknown class", b.id[k]))
-        })?;
-        let range = b.elements(k, cl.n_elements)?;
+        let (cl, range) = class_and_elements(classes, &b, k)?;
         let a = crate::state::axis(&b.q[k]);
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
@@ -53,10 +50,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
 /// gas): [`locate_block`]'s positions, no cells.
 pub fn element_positions_block(classes: &[ClassConstants], b: Block) -> Result<()> {
     for k in 0..b.len() {
-        let cl = classes.get(b.class[k] as usize).ok_or_else(|| {
-            Error::Runtime(format!("locate: particle {} of unknown class", b.id[k]))
-        })?;
-        let range = b.elements(k, cl.n_elements)?;
+        let (cl, range) = class_and_elements(classes, &b, k)?;
         let a = crate::state::axis(&b.q[k]);
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
@@ -65,4 +59,17 @@ pub fn element_positions_block(classes: &[ClassConstants], b: Block) -> Result<(
         }
     }
     Ok(())
+}
+
+/// The class constants of the block's particle `k` and its element range.
+#[inline(always)]
+fn class_and_elements<'c>(
+    classes: &'c [ClassConstants],
+    b: &Block,
+    k: usize,
+) -> Result<(&'c ClassConstants, std::ops::Range<usize>)> {
+    let cl = classes
+        .get(b.class[k] as usize)
+        .ok_or_else(|| Error::Runtime(format!("locate: particle {} of unknown class", b.id[k])))?;
+    Ok((cl, b.elements(k, cl.n_elements)?))
 }
