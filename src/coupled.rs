@@ -393,7 +393,12 @@ fn coupled_loop(
             let (gas, mut imp) = ex.views().expect("an export is pending");
             let info = gas.info;
             // The particles at the start (not after a restart: they are the
-            // checkpoint's), and wherever the solver wrote its fields.
+            // checkpoint's), and wherever the solver wrote its fields. The
+            // engine learns of a write with the next export, so the solver
+            // waits for this writing (before protocol v2 the engine guessed
+            // the write times and wrote while the solver ran its next step,
+            // a few tens of ms per write time on the riser, against being
+            // right whatever the solver's writeControl and timeFormat).
             let write_here = if first { !restarted } else { info.written };
             if first {
                 if !restarted {

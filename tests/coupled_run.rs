@@ -1055,7 +1055,7 @@ fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
 /// (EXCHANGE.md "Written times"): with `adjustableRunTime` and `timeFormat
 /// fixed` (names such as `0.0050`, which C's `%g` would spell `0.005`) the
 /// particles and checkpoints land in exactly the directories the solver
-/// wrote, the last one included. With a write interval that is not a
+/// wrote, the last one included, and the start's in the case's `0/`. With a write interval that is not a
 /// multiple of the coupling interval the solver says that its times inside
 /// an interval have no particles, and the others have them.
 #[test]
@@ -1069,6 +1069,9 @@ fn the_particles_are_written_where_and_when_the_solver_writes() {
     run_coupled(&case, &[]);
     let times = written_times(&case);
     assert_eq!(times, ["0.0050", "0.0100", "0.0150", "0.0200"]);
+    // The start: into the case's own 0/, not a formatted 0.0000/ beside it.
+    assert_eq!(checkpoint(&case, "0").len(), N_PARTICLES, "checkpoint at 0");
+    assert!(!case.join("0.0000").exists(), "a stray 0.0000/ was written");
     for t in &times {
         assert!(case.join(t).join("U").is_file(), "no gas fields at {t}");
         assert_eq!(checkpoint(&case, t).len(), N_PARTICLES, "checkpoint at {t}");

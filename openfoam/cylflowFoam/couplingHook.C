@@ -20,6 +20,16 @@ namespace
 
 namespace ex = Foam::cylflowExchange;
 
+// The start time's directory as the solver found it: under timeFormat fixed
+// Time::timeName() formats t = 0 as 0.0000, while the fields were read from
+// 0/, which the file handler matched by value
+Foam::word startTimeName(const Foam::Time& runTime)
+{
+    const Foam::word found =
+        runTime.findInstancePath(Foam::instant(runTime.value()));
+    return found.empty() ? runTime.timeName() : found;
+}
+
 // Index of the first of the m values a[i] that fails ok(a[i]), or m. A
 // branch-free test of each block of values first (cheap: all values pass in
 // a healthy run), the exact position only in a failing block. With out, each
@@ -233,7 +243,10 @@ std::string Foam::couplingHook::publishExport()
     scalars.couplingDt = settings_.interval*dt;
     scalars.endTime = runTime.endTime().value();
     scalars.flags = flags_ | (written_ ? ex::flagWritten : 0u);
-    scalars.timeName = written_ ? writtenName_ : runTime.timeName(time);
+    scalars.timeName =
+        written_ ? writtenName_
+      : couplingIndex_ == 1 ? startName_
+      : runTime.timeName(time);
     written_ = false;
 
     return transport_->publishExport(couplingIndex_, scalars);
@@ -489,6 +502,7 @@ Foam::couplingHook::couplingHook(const fvMesh& mesh)
     written_(false),
     writtenName_(),
     warnedInterior_(false),
+    startName_(startTimeName(mesh.time())),
     transport_(),
     flags_(0),
     turbulent_(-1),
@@ -830,6 +844,14 @@ void Foam::couplingHook::noteWrite()
     if (!active() || !runTime.writeTime())
     {
         return;
+    }
+    if (runTime.timeName().size() >= ex::timeNameBytes)
+    {
+        FatalErrorInFunction
+            << "time name " << runTime.timeName() << " is longer than the "
+            << ex::timeNameBytes - 1 << " characters the exchange names a"
+            << " written time with (EXCHANGE.md, time_name); lower"
+            << " timePrecision in system/controlDict" << exit(FatalError);
     }
     if (stepInInterval() == settings_.interval)
     {

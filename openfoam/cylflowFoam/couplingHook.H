@@ -176,6 +176,10 @@ private:
             //- Warned that a write inside a coupling interval has no particles
             bool warnedInterior_;
 
+            //- The start time's directory as the solver read it (`0`, also
+            //  under timeFormat fixed): the first export's time_name
+            const word startName_;
+
             //- Master: the shared segment or the files
             std::unique_ptr<exchangeTransport> transport_;
 
