@@ -240,6 +240,45 @@ fn inner_boxes_are_inside_their_cells() {
     }
 }
 
+/// The inner spheres (the second "same cell" test of Mesh::locate): every
+/// point within a cell's inner radius of its centre passes the cell's
+/// face-plane test and brute force finds that cell, on the skewed mesh,
+/// whose every cell has one; and there the sphere holds more of the cell
+/// than the inscribed-cube inner box (the reason for the test: a cube in a
+/// sphere is 37 % of its volume).
+#[test]
+fn inner_spheres_are_inside_their_cells() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);
+    let mesh = skewed_mesh("locate_inner_spheres");
+    let (mut sphere_volume, mut box_volume) = (0.0, 0.0);
+    for c in 0..mesh.n_cells() as u32 {
+        let r = mesh.cell_inner_radius(c);
+        assert!(r > 0.0, "cell {c}: no inner sphere");
+        sphere_volume += 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+        let e = mesh.cell_inner_box(c).extent();
+        box_volume += e.x * e.y * e.z;
+        let centre = mesh.cell_centres()[c as usize];
+        for k in 0..200 {
+            // Directions on the sphere, at its surface (to rounding) for
+            // half of them and inside for the rest.
+            let d = Vec3::new(rng.random(), rng.random(), rng.random()).add_scalar(-0.5);
+            let scale = if k % 2 == 0 {
+                1.0 - 1e-12
+            } else {
+                rng.random()
+            };
+            let p = centre + d.normalize() * (r * scale);
+            assert!(mesh.contains(c, &p), "cell {c}: {p:?} of its inner sphere");
+            assert_eq!(mesh.locate_brute(&p), Some(c));
+            assert_eq!(mesh.locate(&p, Some(c)), Some(c));
+        }
+    }
+    assert!(
+        sphere_volume > 2.0 * box_volume,
+        "inner spheres {sphere_volume:.3e} m3 vs inner boxes {box_volume:.3e} m3"
+    );
+}
+
 /// A lattice aligned with the mesh (common: beads at multiples of the cell
 /// size) puts points exactly on faces, edges and vertices. Every such point
 /// of the closed domain is located, with and without a hint, in a cell whose

@@ -123,6 +123,39 @@ pub(crate) fn inner_boxes(
         .collect()
 }
 
+/// Per cell, the square of a radius about the cell centre within which every
+/// point passes the face-plane inside test with three margins (those of
+/// [`inner_boxes`]) to spare: the distance from the centre to the nearest
+/// face plane less the margins, 0 for a cell whose centre is not that far
+/// inside. By the triangle inequality a point nearer the centre than that
+/// is inside every face plane. The second fast path after the inner box:
+/// for a cell whose faces are not axis-aligned (the riser's O-grid), the
+/// box is the cube inscribed in this sphere, 37 % of its volume.
+pub(crate) fn inner_spheres(
+    offsets: &[u32],
+    half_faces: &[HalfFace],
+    centres: &[Vec3],
+    bbox: &[Aabb],
+) -> Vec<f64> {
+    (0..centres.len())
+        .map(|c| {
+            let hf = &half_faces[offsets[c] as usize..offsets[c + 1] as usize];
+            let b = &bbox[c];
+            let scale = b.min.abs().max().max(b.max.abs().max());
+            let margin = 1e-9 * b.extent().norm() + 1e-13 * scale;
+            let nearest = hf
+                .iter()
+                .map(|h| {
+                    let d = (centres[c] - h.centre).dot(&h.area) / h.area.norm();
+                    if h.owned { -d } else { d }
+                })
+                .fold(f64::INFINITY, f64::min);
+            let r = nearest - 3.0 * margin;
+            if r > 0.0 { r * r } else { 0.0 }
+        })
+        .collect()
+}
+
 /// Uniform grid over the domain's bounding box; each bucket lists (in
 /// increasing order) the cells whose slightly inflated bounding box overlaps it.
 #[derive(Clone, Debug)]
@@ -252,9 +285,10 @@ impl Mesh {
     /// before, or any nearby cell), then the grid when the walk fails or no
     /// hint is given. None when no cell contains `p` (outside the domain).
     ///
-    /// A point inside the hint cell's inner box (module docs) is answered
-    /// without looking at a face: the walk would stop at its first step
-    /// there too, so the answer is the same.
+    /// A point inside the hint cell's inner box or inner sphere (module
+    /// docs, [`inner_spheres`]) is answered without looking at a face: the
+    /// walk would stop at its first step there too, so the answer is the
+    /// same.
     ///
     /// The walk is given [`LOCATE_WALK_STEPS`] steps: a grid query costs
     /// about as much as one or two walk steps (benches/locate.rs), so a hint
@@ -265,7 +299,8 @@ impl Mesh {
         // the rest out of line.
         if let Some(h) = hint
             && let Some(b) = self.inner.get(h as usize)
-            && b.contains(p)
+            && (b.contains(p)
+                || (p - self.cell_centres[h as usize]).norm_squared() < self.inner_r2[h as usize])
         {
             return Some(h);
         }

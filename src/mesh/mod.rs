@@ -16,7 +16,7 @@ mod particles;
 mod read;
 
 pub use locate::{Grid, LOCATE_WALK_STEPS};
-use locate::{HalfFace, inner_boxes};
+use locate::{HalfFace, inner_boxes, inner_spheres};
 pub use particles::{element_positions_block, locate_block};
 
 use crate::error::{Error, Result};
@@ -182,6 +182,9 @@ pub struct Mesh {
     /// Per cell, a box certainly inside the cell (see [`locate`]): the
     /// constant-time "still in the same cell" test.
     inner: Vec<Aabb>,
+    /// Per cell, the squared radius of a sphere about the centre certainly
+    /// inside the cell: the second such test.
+    inner_r2: Vec<f64>,
 }
 
 /// Names of the files for messages while checking a mesh.
@@ -521,6 +524,7 @@ impl Mesh {
             })
             .collect();
         let inner = inner_boxes(&cell_face_offsets, &half_faces, &cell_centres, &cell_bbox);
+        let inner_r2 = inner_spheres(&cell_face_offsets, &half_faces, &cell_centres, &cell_bbox);
         Ok(Mesh {
             points,
             face_offsets,
@@ -542,6 +546,7 @@ impl Mesh {
             max_walk,
             half_faces,
             inner,
+            inner_r2,
         })
     }
 
@@ -609,6 +614,12 @@ impl Mesh {
     /// test (possibly empty; see [`Mesh::locate`] for its use).
     pub fn cell_inner_box(&self, c: u32) -> &Aabb {
         &self.inner[c as usize]
+    }
+    /// The radius of the sphere about the cell centre certainly inside cell
+    /// `c` (0 when there is none), the second "same cell" test of
+    /// [`Mesh::locate`].
+    pub fn cell_inner_radius(&self, c: u32) -> f64 {
+        self.inner_r2[c as usize].sqrt()
     }
     pub fn cell_bbox(&self, c: u32) -> &Aabb {
         &self.cell_bbox[c as usize]
