@@ -62,6 +62,14 @@ impl HalfFace {
     }
 }
 
+/// The margin by which a point of an inner box or sphere of the cell with
+/// bounding box `b` passes its face planes: 1e-9 of the cell's diagonal plus
+/// 1e-13 of the coordinates' magnitude (the rounding of `p - C_f`).
+fn inside_margin(b: &Aabb) -> f64 {
+    let scale = b.min.abs().max().max(b.max.abs().max());
+    1e-9 * b.extent().norm() + 1e-13 * scale
+}
+
 /// Per cell, an axis-aligned box whose every point passes the face-plane
 /// inside test of the cell with a margin far above the test's round-off:
 /// the cell's bounding box shrunk by three margins when it qualifies (a
@@ -82,8 +90,7 @@ pub(crate) fn inner_boxes(
         .map(|c| {
             let hf = &half_faces[offsets[c] as usize..offsets[c + 1] as usize];
             let b = &bbox[c];
-            let scale = b.min.abs().max().max(b.max.abs().max());
-            let margin = 1e-9 * b.extent().norm() + 1e-13 * scale;
+            let margin = inside_margin(b);
             // Signed distance outward from the face plane (negative inside).
             let out = |h: &HalfFace, x: &Vec3| {
                 let n = h.area.norm();
@@ -140,9 +147,7 @@ pub(crate) fn inner_spheres(
     (0..centres.len())
         .map(|c| {
             let hf = &half_faces[offsets[c] as usize..offsets[c + 1] as usize];
-            let b = &bbox[c];
-            let scale = b.min.abs().max().max(b.max.abs().max());
-            let margin = 1e-9 * b.extent().norm() + 1e-13 * scale;
+            let margin = inside_margin(&bbox[c]);
             let nearest = hf
                 .iter()
                 .map(|h| {
