@@ -298,6 +298,23 @@ impl<'a> Block<'a> {
     }
 }
 
+/// The arrays a pass over blocks works on: the cloud, and the force
+/// workspace's per-particle linearisation, element drag coefficients and
+/// drifts ([`crate::physics::ForceWorkspace::split`]).
+pub struct BlockParts<'a> {
+    pub cloud: &'a mut Cloud,
+    pub lin: &'a mut [Linearisation],
+    pub elem_beta: &'a mut [ElementBeta],
+    pub drift: &'a mut [Vec3],
+}
+
+impl BlockParts<'_> {
+    /// The whole cloud as one block ([`Block::of`] checks the lengths).
+    pub fn all(&mut self) -> Result<Block<'_>> {
+        Block::of(self.cloud, self.lin, self.elem_beta, self.drift)
+    }
+}
+
 /// Runs `leaf` on blocks of at most `leaf_size` particles, splitting `block`
 /// in halves with `rayon::join` (safe disjoint slices, no allocation), and
 /// combines the leaves' results with `combine`, in particle order. The

@@ -26,18 +26,11 @@ use rayon::prelude::*;
 /// stage sweeps the displacement they will make.
 pub fn advance(cloud: &mut Cloud, ws: &mut ForceWorkspace, dt: f64) -> Result<()> {
     check(cloud, ws, dt)?;
-    let ForceWorkspace {
-        elem_beta,
-        lin,
-        drift,
-        class_constants,
-        ..
-    } = ws;
-    let all = Block::of(cloud, lin, elem_beta, drift)?;
+    let (mut parts, consts) = ws.split(cloud);
     block::for_each(
-        all,
+        parts.all()?,
         TASK,
-        &|b| advance_block(class_constants, b, dt),
+        &|b| advance_block(consts, b, dt),
         &|(), ()| (),
     )
 }

@@ -85,7 +85,6 @@ pub mod offsets {
     pub const HOSTNAME: usize = offset_of!(Header, hostname);
     pub const ENGINE_HOSTNAME: usize = offset_of!(Header, engine_hostname);
     pub const MESSAGE: usize = offset_of!(Header, message);
-    pub const TIME_NAME: usize = offset_of!(Header, time_name);
 }
 
 /// One header field: its contract name, byte offset and size.

@@ -48,25 +48,11 @@ pub fn compute_forces_at<G: GasAt>(
     gravity: Vec3,
     ws: &mut ForceWorkspace,
 ) -> Result<()> {
-    // (Block::of checks the cloud's array lengths.)
     ws.prepare(cloud);
-    let ForceWorkspace {
-        elem_beta,
-        lin,
-        drift,
-        class_constants,
-        skip_elements,
-        ..
-    } = ws;
-    let ctx = ForceCtx::new(
-        gas,
-        class_constants,
-        settings,
-        gravity,
-        !*skip_elements,
-        cloud.n_elements_total(),
-    )?;
-    let all = Block::of(cloud, lin, elem_beta, drift)?;
+    let (store, n) = (!ws.skip_elements, cloud.n_elements_total());
+    let (mut parts, consts) = ws.split(cloud);
+    let ctx = ForceCtx::new(gas, consts, settings, gravity, store, n)?;
+    let all = parts.all()?;
     block::for_each(all, LEAF, &|b| ctx.block(b), &|(), ()| ())
 }
 

@@ -281,13 +281,30 @@ pub struct ForceWorkspace {
     /// bytes per element (see [`crate::pipeline::StepOptions::keep_element_forces`]).
     pub skip_elements: bool,
     /// The classes `class_constants` were computed from: [`Self::prepare`]
-    /// runs once or twice a step, and rebuilds them only when these change.
+    /// runs once a step, and rebuilds them only when these change.
     constants_of: Vec<crate::state::ParticleClass>,
 }
 
 impl ForceWorkspace {
     pub fn new() -> Self {
         Self::default()
+    }
+
+    /// The arrays a pass over blocks of `cloud` works on, and the class
+    /// constants (after [`Self::prepare`]).
+    pub fn split<'a>(
+        &'a mut self,
+        cloud: &'a mut Cloud,
+    ) -> (crate::block::BlockParts<'a>, &'a [ClassConstants]) {
+        (
+            crate::block::BlockParts {
+                cloud,
+                lin: &mut self.lin,
+                elem_beta: &mut self.elem_beta,
+                drift: &mut self.drift,
+            },
+            &self.class_constants,
+        )
     }
 
     /// Size the buffers for `cloud` (no allocation when the sizes are unchanged).

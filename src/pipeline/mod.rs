@@ -38,6 +38,7 @@ pub use outflow::Outflow;
 pub use setup::EngineSetup;
 pub use stats::{RunCounters, RunReport, StageTimes};
 
+use crate::block::BlockParts;
 use crate::contacts::CollisionStage;
 use crate::contacts::walls::{WallSet, WallSettings, WallStats};
 use crate::coupling::{CellFields, CellNeighbours, Deposit, DepositStats, ElementData, GasCells};
@@ -48,7 +49,7 @@ use crate::physics::{ForceCtx, ForceSettings, ForceWorkspace, GasAt, GasSample};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
 use outflow::StepAt;
-use schedule::{BlockParts, BlockStage, Item, Needs, Pass, PassCtx, Plan};
+use schedule::{BlockStage, Item, Needs, Pass, PassCtx, Plan};
 use std::time::Instant;
 
 /// Runs one stage and adds its wall-clock time to the stage's timer.
@@ -213,11 +214,6 @@ impl Engine {
         self.state.clock.time()
     }
 
-    /// The cloud.
-    pub fn cloud(&self) -> &Cloud {
-        &self.state.cloud
-    }
-
     /// What the step needs this time (see `schedule.rs`).
     fn needs(&self, dt: f64) -> Needs {
         Needs {
@@ -250,6 +246,10 @@ impl Engine {
         let at = |item: Item| move |e: Error| e.in_stage(&item.name(), step, time);
         // Set again once the stages that write the element forces are done.
         self.elements_kept = false;
+        // The workspace for this cloud, once per step (the passes' blocks
+        // check the lengths).
+        self.work.forces.prepare(&self.state.cloud);
+        self.work.forces.skip_elements = !self.options.keep_element_forces;
         let mut walls = WallStats::default();
         let mut collisions = Default::default();
         for item in plan.items() {
@@ -292,37 +292,20 @@ impl Engine {
         let Engine {
             state,
             stages,
-            options,
             report,
             work,
             ..
         } = self;
         let cloud = &mut state.cloud;
-        // (Block::of checks the arrays' lengths.)
-        work.forces.prepare(cloud);
-        work.forces.skip_elements = !options.keep_element_forces;
         if pass.has(BlockStage::Integrate) {
             crate::dynamics::check(cloud, &work.forces, dt)?;
         }
         if pass.has(BlockStage::Walls) && !stages.walls.is_empty() {
             stages.walls.prepare(&cloud.classes);
         }
-        let n_elements = cloud.n_elements_total();
-        let ForceWorkspace {
-            elem_beta,
-            lin,
-            drift,
-            class_constants,
-            skip_elements,
-            ..
-        } = &mut work.forces;
-        let parts = BlockParts {
-            cloud,
-            lin,
-            elem_beta,
-            drift,
-        };
-        let inputs = (&class_constants[..], !*skip_elements, n_elements, dt);
+        let (n_elements, store) = (cloud.n_elements_total(), !work.forces.skip_elements);
+        let (parts, consts) = work.forces.split(cloud);
+        let inputs = (consts, store, n_elements, dt);
         let counters = &mut report.counters;
         let times = match &stages.gas {
             GasSource::Cells(f) => {

@@ -23,13 +23,12 @@
 
 use super::outflow::{Outflow, StepAt, apply_outflow};
 use super::stats::RunCounters;
-use crate::block::{self, Block, ElementBeta, Linearisation};
+use crate::block::{self, Block, BlockParts};
 use crate::contacts::walls::{WallChunk, WallSet, WallSettings, WallStats};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::physics::drag::ClassConstants;
 use crate::physics::{ForceCtx, GasAt};
-use crate::state::{Cloud, Vec3};
 use std::time::{Duration, Instant};
 
 /// A stage that works on a block of particles, in step order.
@@ -337,30 +336,23 @@ impl<G: GasAt> PassCtx<'_, G> {
     /// once the outflow policy has placed or rejected that particle.
     pub fn run(
         &self,
-        parts: BlockParts<'_>,
+        mut parts: BlockParts<'_>,
         outflow: Outflow,
         at: StepAt,
         counters: &mut RunCounters,
     ) -> Result<PassTimes> {
         let start = Instant::now();
-        let BlockParts {
-            cloud,
-            lin,
-            elem_beta,
-            drift,
-        } = parts;
-        let all = Block::of(cloud, lin, elem_beta, drift)?;
+        let all = parts.all()?;
         let leaf = leaf_size(self.pass, all.len(), rayon::current_num_threads());
         let mut out = block::for_each(all, leaf, &|b| self.leaf(b), &PassOut::sum)?;
         if !out.stopped.is_empty() {
             let mesh = self.mesh.ok_or_else(|| {
                 Error::Runtime("particle step: a particle lost without a mesh".into())
             })?;
-            apply_outflow(mesh, outflow, at, cloud, counters)?;
+            apply_outflow(mesh, outflow, at, parts.cloud, counters)?;
             let rest = self.pass.after_locate();
             for r in std::mem::take(&mut out.stopped) {
-                let all = Block::of(cloud, lin, elem_beta, drift)?;
-                self.advance(rest, all.range(r)?, &mut out)?;
+                self.advance(rest, parts.all()?.range(r)?, &mut out)?;
             }
         }
         // The pass's wall-clock time, shared out by the threads' times.
@@ -378,15 +370,6 @@ impl<G: GasAt> PassCtx<'_, G> {
             walls: out.walls,
         })
     }
-}
-
-/// The arrays a pass works on: the cloud, and the force workspace's
-/// linearisation, element drag coefficients and drifts.
-pub struct BlockParts<'a> {
-    pub cloud: &'a mut Cloud,
-    pub lin: &'a mut [Linearisation],
-    pub elem_beta: &'a mut [ElementBeta],
-    pub drift: &'a mut [Vec3],
 }
 
 /// The wall stage's view of a block: impacts change its velocities, body

@@ -16,7 +16,7 @@
 //! Ergun too): the checks compare the engine against this independent copy
 //! of the correlation.
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use std::f64::consts::PI;
 use std::fmt::Write;
 use std::path::Path;
@@ -177,9 +177,35 @@ pub fn write_bed(
     u: f64,
     (rho, nu): (f64, f64),
 ) -> Result<(usize, f64)> {
+    let bad = |what: &str, expected: &str| {
+        Err(Error::Runtime(format!(
+            "packed-bed: --{what} {expected}; nothing written to {}",
+            file.display()
+        )))
+    };
+    if lattice.layers == 0 || lattice.across == 0 || lattice.along == 0 {
+        return bad("layers, --across and --along", "must be at least 1");
+    }
+    for (what, v) in [("diameter", diameter), ("u", u), ("rho", rho), ("nu", nu)] {
+        if !(v.is_finite() && v > 0.0) {
+            return bad(what, &format!("must be a positive number, not {v}"));
+        }
+    }
+    if !(length.is_finite() && length >= 0.0) {
+        return bad(
+            "length",
+            &format!("must be 0 (spheres) or positive, not {length}"),
+        );
+    }
+    let eps = lattice.voidage(particle_volume(length, diameter));
+    if !(eps > 0.0) {
+        return bad(
+            "across, --along, --length and --diameter",
+            &format!("leave no gas in a cell (voidage {eps:.3}): the particles overlap"),
+        );
+    }
     let (table, n) = lattice.table();
     crate::output::write_atomic(file, table.as_bytes())?;
-    let eps = lattice.voidage(particle_volume(length, diameter));
     let d_eff = ergun_diameter(length, diameter);
     let dp = ergun_gradient(u, eps, d_eff, rho, rho * nu) * lattice.height();
     Ok((n, dp))
@@ -206,5 +232,38 @@ mod tests {
         assert!((phi - 4.5f64.powf(2.0 / 3.0) / 3.5).abs() < 1e-14, "{phi}");
         assert_eq!(sphericity(0.0, 0.001), 1.0);
         assert!((volume_diameter(0.0, 0.001) - 0.001).abs() < 1e-18);
+    }
+
+    /// Bad arguments are refused, naming the option, and write nothing.
+    #[test]
+    fn bad_arguments_write_nothing() {
+        let dir = tempfile::tempdir().expect("temp dir");
+        let file = dir.path().join("bed.txt");
+        let rods = Lattice::bed_box("rod", 2, 10, 3, 1);
+        let cases = [
+            (
+                Lattice::bed_box("rod", 2, 0, 3, 1),
+                (0.0036, 0.0012),
+                "--layers",
+            ),
+            (rods.clone(), (0.0036, 0.0), "--diameter"),
+            (rods.clone(), (-1.0, 0.0012), "--length"),
+            (
+                Lattice::bed_box("rod", 2, 10, 9, 1),
+                (0.0036, 0.0012),
+                "voidage",
+            ),
+        ];
+        for (lattice, shape, what) in cases {
+            let e = write_bed(&lattice, &file, shape, 0.2, (1.2, 1.5e-5))
+                .expect_err(what)
+                .to_string();
+            assert!(e.contains(what), "{e}");
+            assert!(!file.exists(), "{what}: a table was written");
+        }
+        let e = write_bed(&rods, &file, (0.0036, 0.0012), f64::NAN, (1.2, 1.5e-5))
+            .expect_err("u")
+            .to_string();
+        assert!(e.contains("--u"), "{e}");
     }
 }
