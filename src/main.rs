@@ -90,8 +90,12 @@ enum Command {
         #[arg(long)]
         scene: String,
         /// Errors against dp/W = 1 (a fluidized bed carries its weight).
-        #[arg(long, conflicts_with_all = ["reference", "correlation"])]
+        #[arg(long, conflicts_with_all = ["reference", "correlation", "terminal_velocity"])]
         weight_target: bool,
+        /// Errors against -w / w_t = 1: the mean vertical particle velocity
+        /// w over this terminal velocity w_t (m/s, `cylflow settling`).
+        #[arg(long, value_name = "W_T", conflicts_with_all = ["reference", "correlation"])]
+        terminal_velocity: Option<f64>,
         /// Errors against dp/dp_c = 1, dp_c the pressure drop of the named
         /// correlation (e.g. Ergun for a packed bed), given to bed-report as
         /// its --weight.
@@ -136,6 +140,18 @@ enum Command {
         rho: f64,
         #[arg(long)]
         nu: f64,
+    },
+    /// The terminal velocity of each class of CASE in still gas, under the
+    /// case's drag law, gas and gravity, at the mesh's mean voidage (the
+    /// settling column's reference): one line per class, `class NAME
+    /// terminal_velocity W relaxation_time TAU voidage ALPHA`.
+    Settling {
+        /// The OpenFOAM case directory.
+        case: PathBuf,
+        /// Falling along the axis (axial), or the orientation average of
+        /// the resistances (averaged).
+        #[arg(long, value_enum, default_value = "averaged")]
+        orientation: cylflow::physics::drag::terminal::Settling,
     },
     /// The engine's numerical stability stress suite: relaxation at dt /
     /// tau_p 1e-3 to 1e3, L/d 1 to 20 and rho_p / rho_g 1 to 1e4; free
@@ -198,10 +214,28 @@ fn main() -> ExitCode {
             dir,
             scene,
             weight_target,
+            terminal_velocity,
             correlation,
             reference,
-        } => pareto(&dir, &scene, weight_target, correlation, &reference),
+        } => pareto(
+            &dir,
+            &scene,
+            weight_target,
+            terminal_velocity,
+            correlation,
+            &reference,
+        ),
         Command::Stress { short, out } => stress(short, out.as_deref()),
+        Command::Settling { case, orientation } => {
+            cylflow::report::settling::terminal_velocities(&case, orientation).map(|classes| {
+                for c in classes {
+                    println!(
+                        "class {} terminal_velocity {:.9e} relaxation_time {:.9e} voidage {:.9e}",
+                        c.class, c.velocity, c.relaxation_time, c.voidage
+                    );
+                }
+            })
+        }
         Command::PackedBed {
             file,
             class,
@@ -302,12 +336,20 @@ fn pareto(
     dir: &std::path::Path,
     scene: &str,
     weight_target: bool,
+    terminal_velocity: Option<f64>,
     correlation: Option<String>,
     reference: &[String],
 ) -> cylflow::error::Result<()> {
     use cylflow::report::pareto::{Target, report};
     let target = if weight_target {
         Target::Weight
+    } else if let Some(w_t) = terminal_velocity {
+        if !(w_t > 0.0 && w_t.is_finite()) {
+            return Err(cylflow::error::Error::Runtime(format!(
+                "pareto: --terminal-velocity {w_t}: expected a positive speed (m/s)"
+            )));
+        }
+        Target::Settling(w_t)
     } else if let Some(name) = correlation {
         Target::Correlation(name)
     } else {
@@ -322,8 +364,8 @@ fn pareto(
         }
         if refs.is_empty() {
             return Err(cylflow::error::Error::Runtime(
-                "pareto: give --weight-target, --correlation NAME or at least one --reference \
-                 KNOB=RUN"
+                "pareto: give --weight-target, --terminal-velocity W_T, --correlation NAME or \
+                 at least one --reference KNOB=RUN"
                     .into(),
             ));
         }

@@ -153,3 +153,103 @@ fn the_harness_sweeps_a_tiny_bed_locally_and_as_a_job_array() {
         "task 10 of 10 points:\n{log}"
     );
 }
+
+/// The harness's settling column at its default settings (`scripts/pareto
+/// --scene settle`, the real solver and engine, 0.5 s): 50 stalks falling
+/// along their axis through still air in a closed column, coming back under
+/// the top at the terminal velocity, keep that velocity. Their mean vertical
+/// velocity over 0.1-0.5 s is within 1.5 % of the terminal velocity of the
+/// engine's own drag law at the column's mean voidage (`cylflow settling`).
+/// The tolerance: the reference leaves out the gas the stalks displace
+/// upward and the suspension's buoyancy, terms of the order of the solids
+/// fraction (0.2 %); the coupling's own error is 0.05 % (measured with one
+/// element per stalk, which nothing can tip); what the measured 0.46 % is
+/// made of is the few stalks that tip over (1.6 % of them beyond 25 deg)
+/// and fall slower, and over three seeds that part reached 0.83 %. 1.5 %
+/// is about twice the largest. Without the recycled stalks' velocity (back
+/// at rest) the mean is -1 m/s against 6.1, and stalks tumbling broadside
+/// would fall at about 3.6 m/s: both fail by far.
+#[test]
+fn the_settling_column_falls_at_its_terminal_velocity() {
+    common::ensure_built();
+    let out = common::repo_root().join("target/test-cases/pareto-settle");
+    if out.exists() {
+        std::fs::remove_dir_all(&out).unwrap();
+    }
+    let out_arg = out.to_str().unwrap();
+    let mut c = command(&script("pareto"));
+    c.args(["--scene", "settle", "--out", out_arg, "--prepare"]);
+    run(c, "scripts/pareto --scene settle --prepare");
+    let mut c = command(&script("pareto"));
+    c.args([
+        "--scene",
+        "settle",
+        "--out",
+        out_arg,
+        "--threads",
+        "1",
+        "--task",
+        "0",
+    ]);
+    run(c, "the settling column's default point");
+    let settle = out.join("settle");
+    let w_t: f64 = std::fs::read_to_string(settle.join("terminal_velocity.txt"))
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    // The reference's voidage is the column's mean: 1 - 50 V_p / V, V_p of
+    // an 8 mm x 2 mm stalk, V the 40 x 40 x 400 mm column (exact up to the
+    // printed 10 digits).
+    let settling = Command::new(env!("CARGO_BIN_EXE_cylflow"))
+        .args(["settling", "--orientation", "axial"])
+        .arg(settle.join("template"))
+        .output()
+        .unwrap();
+    let line = String::from_utf8_lossy(&settling.stdout).to_string();
+    let field = |key: &str| -> f64 {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        let i = words
+            .iter()
+            .position(|w| *w == key)
+            .unwrap_or_else(|| panic!("{key} in {line}"));
+        words[i + 1].parse().unwrap()
+    };
+    let v_p = std::f64::consts::PI / 4.0 * 0.002f64.powi(2) * 0.008;
+    let alpha = 1.0 - 50.0 * v_p / (0.04 * 0.04 * 0.4);
+    assert!((field("voidage") - alpha).abs() < 1e-9, "{line}");
+    assert_eq!(
+        field("terminal_velocity"),
+        w_t,
+        "the scene's reference is this one"
+    );
+    let report = out.join("report");
+    let mut c = Command::new(env!("CARGO_BIN_EXE_cylflow"));
+    c.arg("bed-report")
+        .arg("--run")
+        .arg(format!("default={}", settle.join("default").display()))
+        .args(["--weight", "1", "--from", "0.1", "--to", "0.5", "--out"])
+        .arg(&report);
+    run(c, "cylflow bed-report");
+    let csv = std::fs::read_to_string(report.join("bed_report.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = header
+        .iter()
+        .position(|h| *h == "mean_particle_velocity_z_m_s")
+        .expect("the velocity column");
+    let w: f64 = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .nth(col)
+        .unwrap()
+        .parse()
+        .unwrap();
+    let error = (-w / w_t - 1.0).abs();
+    assert!(
+        error < 0.015,
+        "mean velocity {w} m/s against the terminal {w_t} m/s: {:.2} %",
+        100.0 * error
+    );
+}

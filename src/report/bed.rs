@@ -19,6 +19,9 @@
 //!   of the cell centres' height, `sum (1 - alpha) V z / sum (1 - alpha) V`,
 //!   from the gas volume fraction written at the times in the window
 //!   (`alpha.air` for the OpenFOAM solvers, `alpha` for cylflowFoam);
+//! - the mean vertical particle velocity over the checkpoints written in
+//!   the window (cylflow runs; NaN for the others): the settling column's
+//!   measure, against its terminal velocity (`cylflow settling`);
 //! - run time: `run-time.txt` in the case (`wall-seconds cores`, written by
 //!   the script that ran it), per simulated second in total and per core.
 //!
@@ -57,6 +60,9 @@ pub struct BedStats {
     pub dp_std: f64,
     pub frequency: f64,
     pub mean_height: f64,
+    /// The mean of the particles' vertical velocity over the checkpoints in
+    /// the window (m/s; NaN without checkpoints).
+    pub mean_velocity_z: f64,
     pub samples: usize,
     pub fields: usize,
     /// The window the figures are averaged over (s).
@@ -240,6 +246,22 @@ fn mean_height(
     Ok((if n > 0 { sum / n as f64 } else { f64::NAN }, n))
 }
 
+/// The mean vertical particle velocity (m/s) over the checkpoints written
+/// at the times in the window, each time's particles weighted alike; NaN
+/// when there are none (MPPICFoam and DPMFoam runs).
+fn mean_velocity_z(case: &Path, from: f64, to: f64) -> Result<f64> {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (_, dir) in times_in(case, from, to)? {
+        let state = dir.join(crate::output::checkpoint::FILE_NAME);
+        if state.exists() {
+            let (cloud, _) = crate::output::checkpoint::read::<crate::scene::EngineState>(&state)?;
+            sum += cloud.vel.iter().map(|v| v.z).sum::<f64>();
+            n += cloud.len();
+        }
+    }
+    Ok(if n > 0 { sum / n as f64 } else { f64::NAN })
+}
+
 /// The extremes of the gas fraction `alpha_name` over all written times,
 /// and the lowest particle centre over the written checkpoints (NaN when
 /// there are none).
@@ -333,6 +355,7 @@ pub fn run_stats(
     }
     let alpha = if cylflow { "alpha" } else { "alpha.air" };
     let (h, fields) = mean_height(case, &mesh, alpha, from, to)?;
+    let mean_velocity_z = mean_velocity_z(case, from, to)?;
     let (wall, cores) = run_time(case)?;
     let (alpha_min, alpha_max, lowest) = extremes(case, &mesh, alpha)?;
     let stats = BedStats {
@@ -345,6 +368,7 @@ pub fn run_stats(
         dp_std: sd,
         frequency: dominant_frequency(&dp, from, to),
         mean_height: h,
+        mean_velocity_z,
         samples: n,
         fields,
         alpha_min,
@@ -380,11 +404,11 @@ pub fn report(runs: &[(String, PathBuf)], o: &ReportOptions, out: &Path) -> Resu
     let mut csv = String::from(
         "run,wall_s,cores,simulated_s,wall_s_per_s,core_s_per_s,window_from_s,window_to_s,\
          dp_over_weight,dp_std_Pa,dominant_frequency_Hz,mean_particle_height_m,\
-         pressure_samples,alpha_fields,alpha_min,alpha_max,lowest_particle_z_m\n",
+         mean_particle_velocity_z_m_s,pressure_samples,alpha_fields,alpha_min,alpha_max,lowest_particle_z_m\n",
     );
     for s in &stats {
         csv += &format!(
-            "{},{:.3},{},{:.4},{:.3},{:.3},{:.4},{:.4},{:.4},{:.2},{:.3},{:.5},{},{},{:.4},{:.6},{:.6}\n",
+            "{},{:.3},{},{:.4},{:.3},{:.3},{:.4},{:.4},{:.4},{:.2},{:.3},{:.5},{:.6},{},{},{:.4},{:.6},{:.6}\n",
             s.name,
             s.wall,
             s.cores,
@@ -397,6 +421,7 @@ pub fn report(runs: &[(String, PathBuf)], o: &ReportOptions, out: &Path) -> Resu
             s.dp_std,
             s.frequency,
             s.mean_height,
+            s.mean_velocity_z,
             s.samples,
             s.fields,
             s.alpha_min,

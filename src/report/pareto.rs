@@ -4,7 +4,8 @@
 //! Inputs in DIR: `points.txt` (`name,knob,value` per run, the knob that run
 //! changed from the default; knob `default` for the default run and `noise`
 //! for the default run with another seed) and `bed_report.csv`
-//! ([`super::bed`]: wall time, dp over the weight, mean particle height).
+//! ([`super::bed`]: wall time, dp over the weight, mean particle height,
+//! mean vertical particle velocity).
 //!
 //! The error of a point, by [`Target`]:
 //! - [`Target::Weight`]: `|dp/W - 1|`, against the weight a fluidized bed
@@ -12,6 +13,9 @@
 //! - [`Target::Correlation`]: `|dp/dp_c - 1|`, against a correlation's
 //!   pressure drop dp_c (a packed bed's Ergun), given to bed-report as its
 //!   `--weight`;
+//! - [`Target::Settling`]: `|(-w)/w_t - 1|`, the mean vertical particle
+//!   velocity w over the terminal velocity w_t (`cylflow settling`) that a
+//!   settling column's particles must fall at;
 //! - [`Target::Reference`]: the larger of the relative differences of the
 //!   mean particle height and of dp from the knob's reference run (its
 //!   finest value, or the default for knobs without one), so that a setting
@@ -35,6 +39,8 @@ pub enum Target {
     /// A correlation's pressure drop, by its name (bed-report's `--weight`
     /// holds its value): dp/dp_c = 1.
     Correlation(String),
+    /// The terminal velocity (m/s, downward positive): -w / w_t = 1.
+    Settling(f64),
     /// Per knob, the run to compare with (`*` for any other knob).
     Reference(BTreeMap<String, String>),
 }
@@ -48,6 +54,9 @@ pub struct Point {
     pub wall: f64,
     pub dp_over_weight: f64,
     pub height: f64,
+    /// The mean vertical particle velocity (m/s; NaN where the report has
+    /// none).
+    pub velocity_z: f64,
     /// NaN for a reference run (no error against itself).
     pub error: f64,
     pub reference: String,
@@ -74,6 +83,13 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
         column("dp_over_weight")?,
         column("mean_particle_height_m")?,
     );
+    // Only the settling target needs the velocity: older reports lack it.
+    let c_w = match target {
+        Target::Settling(_) => Some(column("mean_particle_velocity_z_m_s")?),
+        _ => header
+            .iter()
+            .position(|h| *h == "mean_particle_velocity_z_m_s"),
+    };
     let mut measured = BTreeMap::new();
     for line in lines {
         let f: Vec<&str> = line.split(',').collect();
@@ -83,7 +99,11 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
             })
         };
         let run = f.get(c_run).copied().unwrap_or_default().to_string();
-        measured.insert(run, (num(c_wall)?, num(c_dp)?, num(c_h)?));
+        let w = match c_w {
+            Some(c) => num(c)?,
+            None => f64::NAN,
+        };
+        measured.insert(run, (num(c_wall)?, num(c_dp)?, num(c_h)?, w));
     }
     let mut pts = Vec::new();
     for (n, line) in text.lines().enumerate() {
@@ -95,7 +115,7 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
                 "name,knob,value",
             ));
         };
-        let &(wall, dp, h) = measured
+        let &(wall, dp, h, w) = measured
             .get(name)
             .ok_or_else(|| Error::input(&report, name, "a row for every run of points.txt"))?;
         pts.push(Point {
@@ -105,6 +125,7 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
             wall,
             dp_over_weight: dp,
             height: h,
+            velocity_z: w,
             error: f64::NAN,
             reference: String::new(),
             on_front: false,
@@ -123,6 +144,10 @@ pub fn points(dir: &Path, target: &Target) -> Result<Vec<Point>> {
         match target {
             Target::Weight => ratio(p, "weight"),
             Target::Correlation(name) => ratio(p, name),
+            Target::Settling(w_t) => {
+                p.error = (-p.velocity_z / w_t - 1.0).abs();
+                p.reference = "terminal velocity".into();
+            }
             Target::Reference(refs) => {
                 let r = refs.get(&p.knob).or_else(|| refs.get("*")).ok_or_else(|| {
                     Error::Runtime(format!("pareto: no --reference for the knob {}", p.knob))
@@ -199,17 +224,19 @@ pub fn noise_floor(pts: &[Point]) -> Option<f64> {
 pub fn report(dir: &Path, scene: &str, target: &Target) -> Result<Vec<Point>> {
     let pts = points(dir, target)?;
     let mut csv = String::from(
-        "scene,name,knob,value,wall_s,dp_over_weight,mean_particle_height_m,error,reference,on_front\n",
+        "scene,name,knob,value,wall_s,dp_over_weight,mean_particle_height_m,\
+         mean_particle_velocity_z_m_s,error,reference,on_front\n",
     );
     for p in &pts {
         csv += &format!(
-            "{scene},{},{},{},{:.3},{:.5},{:.6},{:.6},{},{}\n",
+            "{scene},{},{},{},{:.3},{:.5},{:.6},{:.6},{:.6},{},{}\n",
             p.name,
             p.knob,
             p.value,
             p.wall,
             p.dp_over_weight,
             p.height,
+            p.velocity_z,
             p.error,
             p.reference,
             p.on_front
@@ -249,6 +276,7 @@ fn plot(path: &Path, scene: &str, target: &Target, pts: &[Point]) -> Result<()> 
     let what = match target {
         Target::Weight => "error |dp/W - 1|".to_string(),
         Target::Correlation(name) => format!("error |dp/dp_{name} - 1|"),
+        Target::Settling(_) => "error |w / w_terminal - 1|".to_string(),
         Target::Reference(_) => "error (height, dp) vs the knob's finest".to_string(),
     };
     {
@@ -368,6 +396,7 @@ mod tests {
             wall,
             dp_over_weight: 1.0,
             height: 0.1,
+            velocity_z: f64::NAN,
             error,
             reference: String::new(),
             on_front: false,
@@ -435,6 +464,31 @@ mod tests {
         assert!((r[0].error - 0.02).abs() < 1e-12, "{:?}", r[0]);
         // seed2 against the default: height 0.1 %, dp 1.02 %.
         assert!((r[3].error - 0.01 / 0.98).abs() < 1e-12, "{:?}", r[3]);
+        // Without the velocity column the settling target names it.
+        let e = points(&dir, &Target::Settling(2.0))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("mean_particle_velocity_z_m_s"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Settling errors: the mean velocity (downward, negative) against the
+    /// terminal velocity 2 m/s: -1.9 is 5 % slow, -2.1 5 % fast.
+    #[test]
+    fn settling_errors_against_the_terminal_velocity() {
+        let dir = std::env::temp_dir().join(format!("cylflow-pareto-w-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("points.txt"), "default,default,0\nfast,n,2\n").unwrap();
+        std::fs::write(
+            dir.join("bed_report.csv"),
+            "run,wall_s,dp_over_weight,mean_particle_height_m,mean_particle_velocity_z_m_s\n\
+             default,10,1,0.1,-1.9\nfast,5,1,0.1,-2.1\n",
+        )
+        .unwrap();
+        let p = points(&dir, &Target::Settling(2.0)).unwrap();
+        for (p, e) in p.iter().zip([0.05, 0.05]) {
+            assert!((p.error - e).abs() < 1e-12, "{p:?}");
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

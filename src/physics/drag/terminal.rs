@@ -5,8 +5,9 @@
 use super::{ClassConstants, DragModelName, GasState, resistance};
 use crate::state::ParticleClass;
 
-/// Which resistance holds the settling particle up.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Which resistance holds the settling particle up (`cylflow settling
+/// --orientation axial|averaged`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Settling {
     /// Falling along its axis: `K_par`.
     Axial,
