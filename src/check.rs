@@ -8,22 +8,11 @@ use crate::config::CloudProperties;
 use crate::contacts::CollisionModel;
 use crate::error::{Error, Result};
 use crate::exchange::Transport;
-use crate::physics::drag::GasState;
-use crate::physics::drag::terminal::{Settling, terminal_slip};
 use crate::scene::build_engine;
+use crate::substeps::{BOUNDS, SubStepRule, SubSteps};
 use crate::times::display_time;
 use crate::turbulence::Dispersion;
 use std::path::Path;
-
-/// The bounds `cylflow check` sizes the sub-steps by: dt_p / tau_p (the
-/// drag is integrated exactly for a linear law, so any ratio is stable; 0.1
-/// keeps the error of its nonlinearity and of the gas changing over a step
-/// small) and the particle Courant number v_t dt_p / dx_min (at most half a
-/// cell per step, so that the locate walk and the wall sweep stay local).
-/// On the run-time-against-error fronts (README, `scripts/pareto`) the
-/// sub-steps these give (1 for the riser, the Goldschmidt bed and the packed
-/// bed) gave the same answers as more, within the noise.
-const SUB_STEP_BOUNDS: (f64, f64) = (0.1, 0.5);
 
 /// `cylflow check CASE`: validates every input and prints the scene.
 pub fn run(case: &Path) -> Result<()> {
@@ -94,27 +83,35 @@ pub fn run(case: &Path) -> Result<()> {
     // A coupled run takes `subSteps` particle steps per fluid step; a frozen
     // run steps at its own deltaT (`subSteps` is per coupling step, and a
     // frozen run has none).
+    // The smallest cell's edge, for the particles' Courant number, and what
+    // each class asks of the particle step (the rule of `subSteps auto`).
+    let dx_min = engine
+        .stages
+        .mesh
+        .as_ref()
+        .map(|m| crate::substeps::smallest_cell_edge(Some(m)));
+    let needs = crate::substeps::class_needs(
+        &engine.state.cloud.classes,
+        props.forces.drag_model,
+        (gp.rho, mu),
+        g,
+        dx_min.unwrap_or(f64::INFINITY),
+    );
+    let rule = SubStepRule::of(needs.iter().copied());
     let (dt_p, step_source) = if coupled != Transport::None {
+        let n = fluid_dt.map(|dt| props.sub_steps.count(&rule, dt));
         (
-            fluid_dt.map(|dt| dt / props.sub_steps as f64),
-            format!("{} sub-steps", props.sub_steps),
+            fluid_dt.zip(n).map(|(dt, n)| dt / n as f64),
+            match (props.sub_steps, n) {
+                (SubSteps::Auto, Some(n)) => format!("subSteps auto: {n} sub-steps"),
+                _ => format!("{} sub-steps", props.sub_steps),
+            },
         )
     } else {
         (fluid_dt, "run.deltaT of the frozen gas".to_string())
     };
-    // The smallest cell's edge, for the particles' Courant number.
-    let dx_min = engine.stages.mesh.as_ref().map(|m| {
-        m.cell_volumes()
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min)
-            .cbrt()
-    });
     let mut total_mass = 0.0;
     let mut number_density_sigma = 0.0;
-    // The fewest sub-steps that keep every class within the bounds of
-    // `SUB_STEP_BOUNDS` (coupled runs only).
-    let mut needed_sub_steps = 1usize;
     let volume = engine
         .stages
         .mesh
@@ -129,13 +126,7 @@ pub fn run(case: &Path) -> Result<()> {
             .filter(|&&k| k as usize == ci)
             .count();
         total_mass += n as f64 * c.mass();
-        let (v_t, tau) = terminal_slip(
-            props.forces.drag_model,
-            c,
-            &GasState::new(1.0, gp.rho, mu),
-            g,
-            Settling::Averaged,
-        );
+        let (v_t, tau) = (needs[ci].terminal_velocity, needs[ci].relaxation_time);
         if c.is_sphere() {
             println!(
                 "class {:<8} {n} spheres, d = {} m, rho_p = {} kg/m3, mass {:.4e} kg",
@@ -181,15 +172,6 @@ pub fn run(case: &Path) -> Result<()> {
                 dt / tau
             );
         }
-        if let (Some(dt), Some(dx), true) = (fluid_dt, dx_min, coupled != Transport::None) {
-            let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
-            let n = (dt / (max_ratio * tau))
-                .max(v_t * dt / (max_courant * dx))
-                .ceil();
-            if n.is_finite() && n >= 1.0 {
-                needed_sub_steps = needed_sub_steps.max(n.min(1e6) as usize);
-            }
-        }
         if let Some(v) = volume {
             let (h, r) = (0.5 * (c.length - c.diameter).max(0.0), 0.5 * c.diameter);
             number_density_sigma +=
@@ -203,12 +185,15 @@ pub fn run(case: &Path) -> Result<()> {
         engine.state.cloud.n_elements_total(),
         total_mass
     );
-    if coupled != Transport::None && dx_min.is_some() {
-        let (max_ratio, max_courant) = SUB_STEP_BOUNDS;
-        let advice = match needed_sub_steps.cmp(&props.sub_steps) {
+    if let (Some(dt), Some(_), true) = (fluid_dt, dx_min, coupled != Transport::None) {
+        // The fewest sub-steps that keep every class within the bounds.
+        let needed_sub_steps = rule.needed(dt);
+        let (max_ratio, max_courant) = BOUNDS;
+        let set = props.sub_steps.count(&rule, dt);
+        let advice = match needed_sub_steps.cmp(&set) {
             std::cmp::Ordering::Less => "fewer would do",
             std::cmp::Ordering::Equal => "as set",
-            std::cmp::Ordering::Greater => "more than set: raise subSteps",
+            std::cmp::Ordering::Greater => "more than set: raise subSteps, or set subSteps auto",
         };
         println!(
             "sub-steps   {} set, {needed_sub_steps} needed for dt_p / tau_p <= {max_ratio} and \

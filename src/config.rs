@@ -22,9 +22,10 @@ pub struct CloudProperties {
     /// Gravity (m/s2).
     #[serde(default = "default_gravity")]
     pub gravity: [f64; 3],
-    /// Particle sub-steps per fluid (coupling) step.
-    #[serde(default = "default_substeps")]
-    pub sub_steps: usize,
+    /// Particle sub-steps per fluid (coupling) step: a count or `auto`
+    /// ([`crate::substeps`]).
+    #[serde(default)]
+    pub sub_steps: crate::substeps::SubSteps,
     /// Gas velocity at the elements: `cell` (the paper) or `linear`.
     #[serde(default)]
     pub gas_interpolation: crate::gas::Interpolation,
@@ -189,10 +190,6 @@ fn default_seed() -> u64 {
 fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -9.81]
 }
-fn default_substeps() -> usize {
-    4
-}
-
 /// One particle class: a cylinder (`length`, `diameter`, `nElements`) or,
 /// with `shape sphere;`, a sphere of diameter `diameter` (one element, no
 /// `length`; internally a class with `length == 0`,
@@ -387,9 +384,6 @@ impl CloudProperties {
 
     fn validate(&self, path: &Path) -> Result<()> {
         let bad = |entry: String, msg: &str| Err(Error::input(path, entry, msg));
-        if self.sub_steps == 0 {
-            return bad("subSteps".into(), "expected a whole number >= 1");
-        }
         if self.classes.is_empty() {
             return bad("classes".into(), "expected at least one particle class");
         }

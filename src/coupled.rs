@@ -369,14 +369,37 @@ fn coupled_loop(
         ex.fail(&e.to_string());
         return Err(e);
     }
+    // `subSteps auto`: the rule, from the classes and the mesh; the count
+    // follows each coupling step's length.
+    let rule = crate::substeps::SubStepRule::of(crate::substeps::class_needs(
+        &engine.state.cloud.classes,
+        props.forces.drag_model,
+        (
+            engine.stages.gas_props.rho,
+            engine.stages.gas_props.rho * engine.stages.gas_props.nu,
+        ),
+        props.gravity().norm(),
+        crate::substeps::smallest_cell_edge(Some(mesh)),
+    ));
+    let first_count = props.sub_steps.count(&rule, control.delta_t);
     eprintln!(
-        "cylflow: coupled through {} ({} cells), {} {}, {} sub-steps per coupling step",
+        "cylflow: coupled through {} ({} cells), {} {}, {} per coupling step",
         ex.location().display(),
         ex.n_cells(),
         engine.state.cloud.len(),
         engine.state.cloud.noun(),
-        props.sub_steps
+        match props.sub_steps {
+            crate::substeps::SubSteps::Fixed(n) => format!("{n} sub-steps"),
+            crate::substeps::SubSteps::Auto => format!(
+                "subSteps auto: {first_count} sub-steps at deltaT {} s (dt_p / tau_p <= {}, \
+                 particle Courant <= {} in every class)",
+                crate::times::display_time(control.delta_t),
+                crate::substeps::BOUNDS.0,
+                crate::substeps::BOUNDS.1
+            ),
+        }
     );
+    let mut last_count = first_count;
     let mut out = ParticleOutput::new(case)?;
     let mut progress: Option<Progress> = None;
     let mut first = true;
@@ -410,7 +433,16 @@ fn coupled_loop(
             if write_here {
                 write_at(case, engine, &mut out, &info.time_name)?;
             }
-            advance_coupling_step(engine, &gas, &mut imp, props.sub_steps).map_err(|e| {
+            let count = props.sub_steps.count(&rule, info.coupling_dt);
+            if count != last_count {
+                eprintln!(
+                    "cylflow: subSteps auto: {count} sub-steps from t = {} s (coupling step {} s)",
+                    crate::times::display_time(info.time),
+                    crate::times::display_time(info.coupling_dt)
+                );
+                last_count = count;
+            }
+            advance_coupling_step(engine, &gas, &mut imp, count).map_err(|e| {
                 format!(
                     "the particle engine failed at t = {} s: {e}",
                     crate::times::display_time(engine.time())

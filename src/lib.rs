@@ -21,6 +21,8 @@
 //! - [`contacts`]: the impulse law, the Nanbu pairing between particles and
 //!   the impacts on the mesh's wall faces and plates.
 //! - [`packing`]: the limited solids-stress correction of dense beds.
+//! - [`substeps`]: the particle steps per coupling step (`subSteps N` or
+//!   `auto`).
 //! - [`turbulence`]: the gas velocity fluctuations the elements see.
 //! - [`coupling`]: per-cell volume fraction, drag and turbulence sources.
 //! - [`exchange`]: the shared-memory and file transports of `openfoam/EXCHANGE.md`.
@@ -67,5 +69,6 @@ pub mod rng;
 pub mod scene;
 pub mod solver_process;
 pub mod state;
+pub mod substeps;
 pub mod times;
 pub mod turbulence;

@@ -449,9 +449,12 @@ fn momentum_balance_through_the_real_exchange() {
     while ex.wait_export().expect("wait for the export").is_some() {
         let (gas, mut imp) = ex.views().expect("an export is pending");
         let info = gas.info;
-        let stats =
-            cylflow::coupled::advance_coupling_step(&mut engine, &gas, &mut imp, props.sub_steps)
-                .expect("coupling step");
+        // The column sets `subSteps 4;`.
+        let cylflow::substeps::SubSteps::Fixed(sub_steps) = props.sub_steps else {
+            panic!("the column sets a fixed subSteps")
+        };
+        let stats = cylflow::coupled::advance_coupling_step(&mut engine, &gas, &mut imp, sub_steps)
+            .expect("coupling step");
         assert_eq!(stats.untransferred, Vec3::zeros());
         let alpha = imp.alpha.to_vec();
         // The drag the deposit was made from: the element force minus the
@@ -1099,4 +1102,46 @@ fn the_particles_are_written_where_and_when_the_solver_writes() {
         "no warning in the solver log:\n{}",
         log_tail(&case.join("log.cylflowFoam"), 30)
     );
+}
+
+/// `subSteps auto;` takes the fewest sub-steps within the bounds of
+/// `cylflow::substeps` (dt_p / tau_p <= 0.1, particle Courant <= 0.5): on
+/// the column's rods (v_t 4.70 m/s, tau_p 0.48 s) in its 5 mm cells at the
+/// 1 ms fluid step, the Courant bound asks for 2 (4.70 * 0.5e-3 / 5e-3 =
+/// 0.47; one sub-step would be 0.94), which `cylflow check` and the run's
+/// log both name, and the run is the run with `subSteps 2;`, bit for bit.
+#[test]
+fn sub_steps_auto_runs_the_fewest_within_the_bounds() {
+    let fixed = column("coupled-substeps-2", "0.02", 10, true);
+    set_line(
+        &fixed.join("constant/cylinderCloudProperties"),
+        "subSteps",
+        "2",
+    );
+    let auto = scratch_case(&fixed, "coupled-substeps-auto");
+    set_line(
+        &auto.join("constant/cylinderCloudProperties"),
+        "subSteps",
+        "auto",
+    );
+    let check = cylflow(&auto, &["check", auto.to_str().unwrap()])
+        .output()
+        .expect("start cylflow check");
+    let text = common::output_text(&check);
+    assert!(check.status.success(), "{text}");
+    assert!(
+        text.contains("(subSteps auto: 2 sub-steps)")
+            && text.contains("2 needed for dt_p / tau_p <= 0.1 and particle Courant <= 0.5"),
+        "{text}"
+    );
+    run_coupled(&fixed, &[]);
+    let log = run_coupled(&auto, &[]);
+    assert!(
+        log.contains("subSteps auto: 2 sub-steps at deltaT 0.001 s"),
+        "{log}"
+    );
+    for t in ["0.01", "0.02"] {
+        let diffs = cloud_differences(&checkpoint(&fixed, t), &checkpoint(&auto, t), t);
+        assert_within("auto against subSteps 2", &diffs, 0.0);
+    }
 }
