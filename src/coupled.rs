@@ -391,8 +391,9 @@ fn coupled_loop(
         match props.sub_steps {
             crate::substeps::SubSteps::Fixed(n) => format!("{n} sub-steps"),
             crate::substeps::SubSteps::Auto => format!(
-                "subSteps auto: {first_count} sub-steps at deltaT {} s (dt_p / tau_p <= {}, \
+                "subSteps auto: {first_count} sub-step{} at deltaT {} s (dt_p / tau_p <= {}, \
                  particle Courant <= {} in every class)",
+                if first_count == 1 { "" } else { "s" },
                 crate::times::display_time(control.delta_t),
                 crate::substeps::BOUNDS.0,
                 crate::substeps::BOUNDS.1
@@ -436,7 +437,8 @@ fn coupled_loop(
             let count = props.sub_steps.count(&rule, info.coupling_dt);
             if count != last_count {
                 eprintln!(
-                    "cylflow: subSteps auto: {count} sub-steps from t = {} s (coupling step {} s)",
+                    "cylflow: subSteps auto: {count} sub-step{} from t = {} s (coupling step {} s)",
+                    if count == 1 { "" } else { "s" },
                     crate::times::display_time(info.time),
                     crate::times::display_time(info.coupling_dt)
                 );
