@@ -9,7 +9,7 @@ use crate::contacts::CollisionModel;
 use crate::error::{Error, Result};
 use crate::exchange::Transport;
 use crate::scene::build_engine;
-use crate::substeps::{BOUNDS, SubStepRule, SubSteps};
+use crate::substeps::{BOUNDS, SubSteps};
 use crate::times::display_time;
 use crate::turbulence::Dispersion;
 use std::path::Path;
@@ -72,17 +72,12 @@ pub fn run(case: &Path) -> Result<()> {
         gp.nu,
         coupled.name()
     );
-    let mu = gp.rho * gp.nu;
-    let g = props.gravity().norm();
     let l_min = engine
         .stages
         .mesh
         .as_ref()
         .map(|m| m.bbox().extent().min())
         .unwrap_or(f64::INFINITY);
-    // A coupled run takes `subSteps` particle steps per fluid step; a frozen
-    // run steps at its own deltaT (`subSteps` is per coupling step, and a
-    // frozen run has none).
     // The smallest cell's edge, for the particles' Courant number, and what
     // each class asks of the particle step (the rule of `subSteps auto`).
     let dx_min = engine
@@ -90,14 +85,10 @@ pub fn run(case: &Path) -> Result<()> {
         .mesh
         .as_ref()
         .map(|m| crate::substeps::smallest_cell_edge(Some(m)));
-    let needs = crate::substeps::class_needs(
-        &engine.state.cloud.classes,
-        props.forces.drag_model,
-        (gp.rho, mu),
-        g,
-        dx_min.unwrap_or(f64::INFINITY),
-    );
-    let rule = SubStepRule::of(needs.iter().copied());
+    let (needs, rule) = crate::scene::sub_step_needs(&engine, &props);
+    // A coupled run takes `subSteps` particle steps per fluid step; a frozen
+    // run steps at its own deltaT (`subSteps` is per coupling step, and a
+    // frozen run has none).
     let (dt_p, step_source) = if coupled != Transport::None {
         let n = fluid_dt.map(|dt| props.sub_steps.count(&rule, dt));
         (

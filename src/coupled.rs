@@ -371,16 +371,7 @@ fn coupled_loop(
     }
     // `subSteps auto`: the rule, from the classes and the mesh; the count
     // follows each coupling step's length.
-    let rule = crate::substeps::SubStepRule::of(crate::substeps::class_needs(
-        &engine.state.cloud.classes,
-        props.forces.drag_model,
-        (
-            engine.stages.gas_props.rho,
-            engine.stages.gas_props.rho * engine.stages.gas_props.nu,
-        ),
-        props.gravity().norm(),
-        crate::substeps::smallest_cell_edge(Some(mesh)),
-    ));
+    let (_, rule) = crate::scene::sub_step_needs(engine, props);
     let first_count = props.sub_steps.count(&rule, control.delta_t);
     eprintln!(
         "cylflow: coupled through {} ({} cells), {} {}, {} per coupling step",

@@ -135,6 +135,29 @@ pub(crate) fn frozen_gas(
     }
 }
 
+/// What each class of a built scene asks of the particle step, in class
+/// order, and the rule `subSteps auto` counts by: from the case's drag law,
+/// gas, gravity and smallest cell (the one derivation `cylflow check` and
+/// the coupled run share).
+pub fn sub_step_needs(
+    engine: &Engine,
+    props: &CloudProperties,
+) -> (
+    Vec<crate::substeps::ClassNeeds>,
+    crate::substeps::SubStepRule,
+) {
+    let gp = engine.stages.gas_props;
+    let needs = crate::substeps::class_needs(
+        &engine.state.cloud.classes,
+        props.forces.drag_model,
+        (gp.rho, gp.rho * gp.nu),
+        props.gravity().norm(),
+        crate::substeps::smallest_cell_edge(engine.stages.mesh.as_ref()),
+    );
+    let rule = crate::substeps::SubStepRule::of(needs.iter().copied());
+    (needs, rule)
+}
+
 /// Builds the engine of a case: settings, mesh, gas, cloud (injected, or
 /// restored from `CASE/<time>/cylflow.state`). With `coupling`, the gas is
 /// per-cell fields filled from the solver's exports.
