@@ -13,7 +13,7 @@
 #   sbatch --dependency=afterok:JOB scripts/pareto.sbatch SCENE [OUT]
 #       without an array task: collects.
 #
-# SCENE is riser, bed or packed. PARETO OPTIONS go to the preparation (e.g. --end 0.2
+# SCENE is riser, bed, packed or settle. PARETO OPTIONS go to the preparation (e.g. --end 0.2
 # for a quick sweep). Each task runs its point on CYLFLOW_THREADS engine
 # threads (default: the task's cpus-per-task), so that its wall time is that
 # of a point with the node's cores to itself; the gas solver alternates with

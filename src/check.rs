@@ -47,23 +47,30 @@ pub fn run(case: &Path) -> Result<()> {
              `run { endTime ..; deltaT ..; writeInterval ..; }`",
         ));
     }
-    // The particle step: the fluid step over the sub-steps (coupled), or
-    // the frozen run's step over them.
+    // The particle step: the coupling step (`interval` fluid steps) over
+    // the sub-steps (coupled), or the frozen run's step.
     let mut fluid_dt = props.run.as_ref().map(|r| r.delta_t);
     if coupled != Transport::None {
         // What a coupled run reads besides the cloud: the coupling settings
         // (transport_of read them), the solver's time control, and the mesh
         // that both sides must share.
         let control = crate::coupled::ControlDict::read(case)?;
-        fluid_dt = Some(control.delta_t);
+        let interval = crate::exchange::CouplingSettings::read(case)?.interval;
+        fluid_dt = Some(f64::from(interval) * control.delta_t);
         if engine.stages.mesh.is_none() {
             return Err(crate::coupled::no_mesh_error(case, coupled));
         }
         println!(
-            "control     deltaT {} s to endTime {} s ({} fluid steps)",
+            "control     deltaT {} s to endTime {} s ({} fluid steps), coupled every {} \
+             (interval {interval})",
             display_time(control.delta_t),
             display_time(control.end_time),
-            (control.end_time / control.delta_t).round()
+            (control.end_time / control.delta_t).round(),
+            if interval == 1 {
+                "fluid step".to_string()
+            } else {
+                format!("{interval} fluid steps")
+            }
         );
     }
     println!(
@@ -94,7 +101,12 @@ pub fn run(case: &Path) -> Result<()> {
         (
             fluid_dt.zip(n).map(|(dt, n)| dt / n as f64),
             match (props.sub_steps, n) {
-                (SubSteps::Auto, Some(n)) => format!("subSteps auto: {n} sub-steps"),
+                (SubSteps::Auto, Some(n)) => {
+                    format!(
+                        "subSteps auto: {n} sub-step{}",
+                        if n == 1 { "" } else { "s" }
+                    )
+                }
                 _ => format!("{} sub-steps", props.sub_steps),
             },
         )
@@ -177,8 +189,9 @@ pub fn run(case: &Path) -> Result<()> {
         total_mass
     );
     if let (Some(dt), Some(_), true) = (fluid_dt, dx_min, coupled != Transport::None) {
-        // The fewest sub-steps that keep every class within the bounds.
-        let needed_sub_steps = rule.needed(dt);
+        // The fewest sub-steps that keep every class within the bounds (not
+        // capped: the advice for a fixed count says what the bounds ask).
+        let needed_sub_steps = rule.needed_uncapped(dt);
         let (max_ratio, max_courant) = BOUNDS;
         let set = props.sub_steps.count(&rule, dt);
         let advice = match needed_sub_steps.cmp(&set) {

@@ -372,25 +372,43 @@ fn coupled_loop(
     // `subSteps auto`: the rule, from the classes and the mesh; the count
     // follows each coupling step's length.
     let (_, rule) = crate::scene::sub_step_needs(engine, props);
-    let first_count = props.sub_steps.count(&rule, control.delta_t);
+    // A coupling step is `interval` fluid steps (openfoam/EXCHANGE.md).
+    let coupling_dt = f64::from(settings.interval) * control.delta_t;
+    let first_count = props.sub_steps.count(&rule, coupling_dt);
     eprintln!(
-        "cylflow: coupled through {} ({} cells), {} {}, {} per coupling step",
+        "cylflow: coupled through {} ({} cells), {} {}, {}",
         ex.location().display(),
         ex.n_cells(),
         engine.state.cloud.len(),
         engine.state.cloud.noun(),
         match props.sub_steps {
-            crate::substeps::SubSteps::Fixed(n) => format!("{n} sub-steps"),
+            crate::substeps::SubSteps::Fixed(n) => format!("{n} sub-steps per coupling step"),
             crate::substeps::SubSteps::Auto => format!(
-                "subSteps auto: {first_count} sub-step{} at deltaT {} s (dt_p / tau_p <= {}, \
-                 particle Courant <= {} in every class)",
+                "subSteps auto: {first_count} sub-step{} per coupling step of {} s (dt_p / tau_p \
+                 <= {} and particle Courant <= {}, estimated per class from its terminal velocity \
+                 and relaxation time)",
                 if first_count == 1 { "" } else { "s" },
-                crate::times::display_time(control.delta_t),
+                crate::times::display_time(coupling_dt),
                 crate::substeps::BOUNDS.0,
                 crate::substeps::BOUNDS.1
             ),
         }
     );
+    let cap_warning = |dt: f64| {
+        if props.sub_steps == crate::substeps::SubSteps::Auto
+            && rule.needed_uncapped(dt) > crate::substeps::MAX_AUTO
+        {
+            eprintln!(
+                "cylflow: warning: subSteps auto: the bounds ask for {} sub-steps per coupling \
+                 step of {} s; capped at {} (the drag's exponential step stays exact for a \
+                 linear law; set subSteps to a count to go beyond)",
+                rule.needed_uncapped(dt),
+                crate::times::display_time(dt),
+                crate::substeps::MAX_AUTO
+            );
+        }
+    };
+    cap_warning(coupling_dt);
     let mut last_count = first_count;
     let mut out = ParticleOutput::new(case)?;
     let mut progress: Option<Progress> = None;
@@ -433,6 +451,7 @@ fn coupled_loop(
                     crate::times::display_time(info.time),
                     crate::times::display_time(info.coupling_dt)
                 );
+                cap_warning(info.coupling_dt);
                 last_count = count;
             }
             advance_coupling_step(engine, &gas, &mut imp, count).map_err(|e| {

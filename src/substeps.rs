@@ -5,7 +5,11 @@
 //!
 //! The bounds, per class (its terminal velocity v_t and relaxation time
 //! tau_p in still gas under the case's drag law, orientation-averaged,
-//! [`crate::physics::drag::terminal`]), for the particle step dt_p:
+//! [`crate::physics::drag::terminal`]), for the particle step dt_p. They are
+//! estimates from those two scales, not guarantees for every particle: a
+//! cylinder falling along its axis is faster than the orientation average
+//! (6.1 against 3.6 m/s for the riser's stalk), and a dense bed's particles
+//! relax faster than in still gas.
 //! - `dt_p / tau_p <= 0.1`: the drag is integrated exactly for a linear law
 //!   (any ratio is stable); 0.1 keeps the error of its nonlinearity and of
 //!   the gas changing over a step small;
@@ -88,6 +92,18 @@ impl<'de> serde::Deserialize<'de> for SubSteps {
                     Err(_) => Err(E::custom(format!(
                         "expected a whole number >= 1 or `auto`, found {n}"
                     ))),
+                }
+            }
+            /// A whole number written as a float or with dimensions
+            /// (`subSteps [0 0 0 0 0 0 0] 4;`, which the dictionary reader
+            /// hands on as a float).
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<SubSteps, E> {
+                if x.fract() == 0.0 && x >= 1.0 && x <= u32::MAX as f64 {
+                    Ok(SubSteps::Fixed(x as usize))
+                } else {
+                    Err(E::custom(format!(
+                        "expected a whole number >= 1 or `auto`, found {x}"
+                    )))
                 }
             }
             fn visit_str<E: de::Error>(self, s: &str) -> Result<SubSteps, E> {
@@ -196,13 +212,19 @@ impl SubStepRule {
     /// The fewest sub-steps of a coupling step of length `dt` within the
     /// bounds, at least 1 and at most [`MAX_AUTO`].
     pub fn needed(&self, dt: f64) -> usize {
+        self.needed_uncapped(dt).min(MAX_AUTO)
+    }
+
+    /// [`Self::needed`] without the cap (saturating at `usize::MAX`).
+    pub fn needed_uncapped(&self, dt: f64) -> usize {
         let n = (dt * self.rate).ceil();
         if n.is_finite() && n >= 1.0 {
-            (n as usize).min(MAX_AUTO)
+            // `as` saturates beyond usize::MAX.
+            n as usize
         } else if n.is_finite() {
             1
         } else {
-            MAX_AUTO
+            usize::MAX
         }
     }
 }
@@ -226,11 +248,15 @@ mod tests {
     fn sub_steps_are_a_count_or_auto() {
         assert_eq!(parse("subSteps 3;"), Ok(SubSteps::Fixed(3)));
         assert_eq!(parse("subSteps auto;"), Ok(SubSteps::Auto));
+        assert_eq!(parse("subSteps [0 0 0 0 0 0 0] 4;"), Ok(SubSteps::Fixed(4)));
+        assert_eq!(parse("subSteps 2.0;"), Ok(SubSteps::Fixed(2)));
         for bad in [
             "subSteps 0;",
             "subSteps -2;",
             "subSteps fast;",
             "subSteps 1.5;",
+            "subSteps 0.0;",
+            "subSteps 1e30;",
         ] {
             let e = parse(bad).unwrap_err();
             assert!(e.contains("whole number >= 1 or `auto`"), "{bad}: {e}");
@@ -272,5 +298,9 @@ mod tests {
         assert_eq!(SubSteps::Fixed(4).count(&SubStepRule { rate: 1e9 }, 1.0), 4);
         assert_eq!(SubStepRule { rate: 0.0 }.needed(1e-3), 1);
         assert_eq!(SubStepRule { rate: 1e12 }.needed(1e-3), MAX_AUTO);
+        assert_eq!(
+            SubStepRule { rate: 1e12 }.needed_uncapped(1e-3),
+            1_000_000_000
+        );
     }
 }

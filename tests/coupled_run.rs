@@ -695,7 +695,7 @@ fn check_reads_the_coupled_inputs() {
     } else if needed == set {
         "(as set)"
     } else {
-        "(more than set: raise subSteps)"
+        "(more than set: raise subSteps, or set subSteps auto)"
     };
     assert!(text.contains(advice), "{text}");
     let cases: [(&str, &str, &str, &str); 4] = [
@@ -1109,7 +1109,8 @@ fn the_particles_are_written_where_and_when_the_solver_writes() {
 /// the column's rods (v_t 4.70 m/s, tau_p 0.48 s) in its 5 mm cells at the
 /// 1 ms fluid step, the Courant bound asks for 2 (4.70 * 0.5e-3 / 5e-3 =
 /// 0.47; one sub-step would be 0.94), which `cylflow check` and the run's
-/// log both name, and the run is the run with `subSteps 2;`, bit for bit.
+/// log both name, and the run is the run with `subSteps 2;`, bit for bit;
+/// coupled every 2 fluid steps it takes 4.
 #[test]
 fn sub_steps_auto_runs_the_fewest_within_the_bounds() {
     let fixed = column("coupled-substeps-2", "0.02", 10, true);
@@ -1137,11 +1138,28 @@ fn sub_steps_auto_runs_the_fewest_within_the_bounds() {
     run_coupled(&fixed, &[]);
     let log = run_coupled(&auto, &[]);
     assert!(
-        log.contains("subSteps auto: 2 sub-steps at deltaT 0.001 s"),
+        log.contains("subSteps auto: 2 sub-steps per coupling step of 0.001 s"),
         "{log}"
     );
     for t in ["0.01", "0.02"] {
         let diffs = cloud_differences(&checkpoint(&fixed, t), &checkpoint(&auto, t), t);
         assert_within("auto against subSteps 2", &diffs, 0.0);
     }
+    // Coupled every 2 fluid steps, a coupling step is 2 ms: 4.70 * 2e-3 /
+    // 5e-3 / 0.5 = 3.8, so 4 sub-steps, in the check and in the run.
+    let every2 = scratch_case(&auto, "coupled-substeps-auto-interval2");
+    set_line(&every2.join("constant/couplingProperties"), "interval", "2");
+    let check = cylflow(&every2, &["check", every2.to_str().unwrap()])
+        .output()
+        .expect("start cylflow check");
+    let text = common::output_text(&check);
+    assert!(
+        check.status.success() && text.contains("(subSteps auto: 4 sub-steps)"),
+        "{text}"
+    );
+    let log = run_coupled(&every2, &[]);
+    assert!(
+        log.contains("subSteps auto: 4 sub-steps per coupling step of 0.002 s"),
+        "{log}"
+    );
 }

@@ -206,6 +206,11 @@ fn the_settling_column_falls_at_its_terminal_velocity() {
         .arg(settle.join("template"))
         .output()
         .unwrap();
+    assert!(
+        settling.status.success(),
+        "cylflow settling failed:\n{}",
+        common::output_text(&settling)
+    );
     let line = String::from_utf8_lossy(&settling.stdout).to_string();
     let field = |key: &str| -> f64 {
         let words: Vec<&str> = line.split_whitespace().collect();

@@ -247,7 +247,7 @@ fn mean_height(
 }
 
 /// The mean vertical particle velocity (m/s) over the checkpoints written
-/// at the times in the window, each time's particles weighted alike; NaN
+/// at the times in the window, every particle at every time weighted alike; NaN
 /// when there are none (MPPICFoam and DPMFoam runs).
 fn mean_velocity_z(case: &Path, from: f64, to: f64) -> Result<f64> {
     let (mut sum, mut n) = (0.0, 0usize);

@@ -13,9 +13,10 @@
 //! - [`Target::Correlation`]: `|dp/dp_c - 1|`, against a correlation's
 //!   pressure drop dp_c (a packed bed's Ergun), given to bed-report as its
 //!   `--weight`;
-//! - [`Target::Settling`]: `|(-w)/w_t - 1|`, the mean vertical particle
-//!   velocity w over the terminal velocity w_t (`cylflow settling`) that a
-//!   settling column's particles must fall at;
+//! - [`Target::Settling`]: `|w/w_t - 1|`, the particles' mean downward
+//!   speed w (minus the mean vertical velocity) over the terminal velocity
+//!   w_t (`cylflow settling`) that a settling column's particles must fall
+//!   at;
 //! - [`Target::Reference`]: the larger of the relative differences of the
 //!   mean particle height and of dp from the knob's reference run (its
 //!   finest value, or the default for knobs without one), so that a setting
@@ -276,7 +277,7 @@ fn plot(path: &Path, scene: &str, target: &Target, pts: &[Point]) -> Result<()> 
     let what = match target {
         Target::Weight => "error |dp/W - 1|".to_string(),
         Target::Correlation(name) => format!("error |dp/dp_{name} - 1|"),
-        Target::Settling(_) => "error |w / w_terminal - 1|".to_string(),
+        Target::Settling(_) => "error |w / w_terminal - 1|, w the mean downward speed".to_string(),
         Target::Reference(_) => "error (height, dp) vs the knob's finest".to_string(),
     };
     {

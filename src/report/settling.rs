@@ -10,7 +10,7 @@
 //! self-seen voidage of a dilute suspension) show up as errors. In a dilute
 //! column the hindered-settling corrections this reference leaves out (the
 //! gas displaced upward, the suspension's own buoyancy) are of the order of
-//! the solids fraction `1 - alpha`, and the harness keeps that at 0.1 %.
+//! the solids fraction `1 - alpha`, and the harness keeps that at 0.2 %.
 
 use crate::error::{Error, Result};
 use crate::physics::drag::GasState;
