@@ -353,6 +353,7 @@ fn coupled_loop(
     solver: &mut Option<SolverProcess>,
     restarted: bool,
 ) -> Result<()> {
+    let run_start = Instant::now();
     let mut ex = connect(case, settings, solver)?;
     let mesh = engine.stages.mesh.as_ref().expect("checked above");
     if ex.n_cells() != mesh.n_cells() {
@@ -505,5 +506,57 @@ fn coupled_loop(
         engine.report.times.report()
     );
     eprintln!("cylflow: particles in {}", out.pvd_path().display());
+    // A solver this run started on one rank (not one a batch script
+    // started) that took most of the run while cores were idle.
+    if solver.is_some() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        if let Some(hint) = gas_decomposition_hint(
+            engine.report.times.gas_wait.as_secs_f64(),
+            run_start.elapsed().as_secs_f64(),
+            decomposed_ranks(case),
+            cores,
+        ) {
+            eprintln!("cylflow: note: {hint}");
+        }
+    }
     Ok(())
+}
+
+/// The advice after a coupled run whose serial gas solver took at least
+/// half of the wall time on a machine with more cores: the gas and the
+/// particles take turns every coupling step, so while the serial solver
+/// runs, the engine's other cores are idle. Decomposed over 2 ranks, the
+/// riser of foam_case ran 1.7-2x faster on 2 cores (foam_case/README.md).
+fn gas_decomposition_hint(gas_wait: f64, wall: f64, ranks: usize, cores: usize) -> Option<String> {
+    let share = gas_wait / wall;
+    (ranks <= 1 && cores >= 2 && share >= 0.5 && share.is_finite()).then(|| {
+        format!(
+            "the gas solver took {:.0} % of this run's wall time on one rank while the \
+             machine has {cores} cores, idle meanwhile; decompose the case \
+             (system/decomposeParDict, then decomposePar) and the next run starts the solver \
+             on its ranks (foam_case/Allrun does)",
+            100.0 * share
+        )
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gas_decomposition_hint;
+
+    /// The hint: a serial solver with most of the wall time on a machine
+    /// with idle cores; nothing for a decomposed solver, one core, or a
+    /// run the particles dominate.
+    #[test]
+    fn a_serial_gas_that_dominates_on_idle_cores_is_pointed_out() {
+        let hint = gas_decomposition_hint(39.3, 46.8, 0, 2).expect("a hint");
+        assert!(
+            hint.contains("84 %") && hint.contains("2 cores") && hint.contains("decomposePar"),
+            "{hint}"
+        );
+        assert_eq!(gas_decomposition_hint(39.3, 46.8, 2, 2), None);
+        assert_eq!(gas_decomposition_hint(39.3, 46.8, 0, 1), None);
+        assert_eq!(gas_decomposition_hint(10.0, 46.8, 0, 2), None);
+        assert_eq!(gas_decomposition_hint(0.0, 0.0, 0, 2), None);
+    }
 }
