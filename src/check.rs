@@ -55,8 +55,9 @@ pub fn run(case: &Path) -> Result<()> {
         // (transport_of read them), the solver's time control, and the mesh
         // that both sides must share.
         let control = crate::coupled::ControlDict::read(case)?;
-        let interval = crate::exchange::CouplingSettings::read(case)?.interval;
-        fluid_dt = Some(f64::from(interval) * control.delta_t);
+        let settings = crate::exchange::CouplingSettings::read(case)?;
+        let interval = settings.interval;
+        fluid_dt = Some(control.coupling_step(&settings));
         if engine.stages.mesh.is_none() {
             return Err(crate::coupled::no_mesh_error(case, coupled));
         }

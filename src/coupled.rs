@@ -53,6 +53,12 @@ pub(crate) struct ControlDict {
 }
 
 impl ControlDict {
+    /// The length of a coupling step: `interval` fluid steps
+    /// (openfoam/EXCHANGE.md), what `subSteps` divides.
+    pub(crate) fn coupling_step(&self, settings: &CouplingSettings) -> f64 {
+        f64::from(settings.interval) * self.delta_t
+    }
+
     /// The time the gas solver starts from: what OpenFOAM's `startFrom`
     /// resolves to (`startTime`, or the first or latest time directory).
     fn solver_start(&self, case: &Path) -> Result<f64> {
@@ -373,8 +379,7 @@ fn coupled_loop(
     // `subSteps auto`: the rule, from the classes and the mesh; the count
     // follows each coupling step's length.
     let (_, rule) = crate::scene::sub_step_needs(engine, props);
-    // A coupling step is `interval` fluid steps (openfoam/EXCHANGE.md).
-    let coupling_dt = f64::from(settings.interval) * control.delta_t;
+    let coupling_dt = control.coupling_step(settings);
     let first_count = props.sub_steps.count(&rule, coupling_dt);
     eprintln!(
         "cylflow: coupled through {} ({} cells), {} {}, {}",

@@ -92,8 +92,8 @@ enum Command {
         /// Errors against dp/W = 1 (a fluidized bed carries its weight).
         #[arg(long, conflicts_with_all = ["reference", "correlation", "terminal_velocity"])]
         weight_target: bool,
-        /// Errors against -w / w_t = 1: the mean vertical particle velocity
-        /// w over this terminal velocity w_t (m/s, `cylflow settling`).
+        /// Errors against w / w_t = 1: the particles' mean downward speed w
+        /// over this terminal velocity w_t (m/s, `cylflow settling`).
         #[arg(long, value_name = "W_T", conflicts_with_all = ["reference", "correlation"])]
         terminal_velocity: Option<f64>,
         /// Errors against dp/dp_c = 1, dp_c the pressure drop of the named

@@ -246,28 +246,31 @@ fn mean_height(
     Ok((if n > 0 { sum / n as f64 } else { f64::NAN }, n))
 }
 
-/// The mean vertical particle velocity (m/s) over the checkpoints written
-/// at the times in the window, every particle at every time weighted alike; NaN
-/// when there are none (MPPICFoam and DPMFoam runs).
-fn mean_velocity_z(case: &Path, from: f64, to: f64) -> Result<f64> {
-    let (mut sum, mut n) = (0.0, 0usize);
-    for (_, dir) in times_in(case, from, to)? {
-        let state = dir.join(crate::output::checkpoint::FILE_NAME);
-        if state.exists() {
-            let (cloud, _) = crate::output::checkpoint::read::<crate::scene::EngineState>(&state)?;
-            sum += cloud.vel.iter().map(|v| v.z).sum::<f64>();
-            n += cloud.len();
-        }
-    }
-    Ok(if n > 0 { sum / n as f64 } else { f64::NAN })
+/// What the written times hold beyond the window's averages.
+struct Extremes {
+    /// The gas fraction's extremes over all written times.
+    alpha_min: f64,
+    alpha_max: f64,
+    /// The lowest particle centre over all written checkpoints.
+    lowest: f64,
+    /// The mean vertical particle velocity (m/s) over the checkpoints in
+    /// the window, every particle at every time weighted alike.
+    mean_velocity_z: f64,
 }
 
-/// The extremes of the gas fraction `alpha_name` over all written times,
-/// and the lowest particle centre over the written checkpoints (NaN when
-/// there are none).
-fn extremes(case: &Path, mesh: &Mesh, alpha_name: &str) -> Result<(f64, f64, f64)> {
+/// [`Extremes`] in one pass over the written times (each checkpoint read
+/// once); NaN where there is nothing to measure (the particle figures of
+/// MPPICFoam and DPMFoam runs, which write no checkpoints).
+fn extremes(
+    case: &Path,
+    mesh: &Mesh,
+    alpha_name: &str,
+    (from, to): (f64, f64),
+) -> Result<Extremes> {
     let (mut lo, mut hi, mut z) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY);
-    for (_, dir) in times_in(case, f64::NEG_INFINITY, f64::INFINITY)? {
+    let (mut w_sum, mut w_n) = (0.0, 0usize);
+    let in_window = times_in(case, from, to)?;
+    for (t, dir) in times_in(case, f64::NEG_INFINITY, f64::INFINITY)? {
         let p = dir.join(alpha_name);
         if p.exists() || dir.join(format!("{alpha_name}.gz")).exists() {
             for a in crate::foam::read_vol_field_scalar(&p, mesh.n_cells())? {
@@ -279,10 +282,23 @@ fn extremes(case: &Path, mesh: &Mesh, alpha_name: &str) -> Result<(f64, f64, f64
         if state.exists() {
             let (cloud, _) = crate::output::checkpoint::read::<crate::scene::EngineState>(&state)?;
             z = cloud.pos.iter().map(|x| x.z).fold(z, f64::min);
+            if in_window.iter().any(|(tw, _)| *tw == t) {
+                w_sum += cloud.vel.iter().map(|v| v.z).sum::<f64>();
+                w_n += cloud.len();
+            }
         }
     }
     let nan_if = |v: f64| if v.is_finite() { v } else { f64::NAN };
-    Ok((nan_if(lo), nan_if(hi), nan_if(z)))
+    Ok(Extremes {
+        alpha_min: nan_if(lo),
+        alpha_max: nan_if(hi),
+        lowest: nan_if(z),
+        mean_velocity_z: if w_n > 0 {
+            w_sum / w_n as f64
+        } else {
+            f64::NAN
+        },
+    })
 }
 
 /// `run-time.txt` of a case: wall seconds and cores (NaN if absent).
@@ -355,9 +371,13 @@ pub fn run_stats(
     }
     let alpha = if cylflow { "alpha" } else { "alpha.air" };
     let (h, fields) = mean_height(case, &mesh, alpha, from, to)?;
-    let mean_velocity_z = mean_velocity_z(case, from, to)?;
     let (wall, cores) = run_time(case)?;
-    let (alpha_min, alpha_max, lowest) = extremes(case, &mesh, alpha)?;
+    let Extremes {
+        alpha_min,
+        alpha_max,
+        lowest,
+        mean_velocity_z,
+    } = extremes(case, &mesh, alpha, (from, to))?;
     let stats = BedStats {
         name: name.to_string(),
         wall,
