@@ -1,6 +1,6 @@
-//! The cost of one write time of the particles (the output stage of a
-//! coupled run, which the solver now waits for: the engine learns of a write
-//! with the next export): the ParaView file (`.vtp`, vtkio's XML writer,
+//! The cost of one write time of the particles (what the background writer
+//! of a run, `cylflow::output::writer`, does while the steps go on): the
+//! ParaView file (`.vtp`, vtkio's XML writer,
 //! base64 arrays) and the checkpoint (`cylflow.state`, bincode), each
 //! written through a temporary file with fsync and rename, for the
 //! Goldschmidt bed's 24,750 beads and the riser's 3000 stalks. Best and

@@ -11,9 +11,9 @@ use crate::coupling::DepositStats;
 use crate::error::{Error, Result};
 use crate::exchange::{CouplingSettings, Exchange, ExportView, ImportView, Transport};
 use crate::gas::{GasSource, Interpolation};
-use crate::output::ParticleOutput;
+use crate::output::Writer;
 use crate::pipeline::Engine;
-use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
+use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output, writer_report};
 use crate::solver_process::{SolverProcess, decomposed_ranks};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -271,19 +271,19 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
 /// The particles and the checkpoint into the solver's time directory `name`,
 /// or the message that both sides stop with.
 fn write_at(
-    case: &Path,
     engine: &mut Engine,
-    out: &mut ParticleOutput,
+    out: &mut Writer,
     name: &crate::exchange::header::TimeName,
 ) -> std::result::Result<(), String> {
-    name.dir()
-        .and_then(|dir| write_output(case, engine, out, dir))
-        .map_err(|e| {
-            format!(
-                "the particle engine could not write t = {} s: {e}",
-                crate::times::display_time(engine.time())
-            )
-        })
+    let dir = name.dir().map_err(|e| {
+        format!(
+            "the particle engine could not write t = {} s: {e}",
+            crate::times::display_time(engine.time())
+        )
+    })?;
+    // The writer's errors name the time that failed (an earlier write time
+    // than this one, when the background writer failed meanwhile).
+    write_output(engine, out, dir).map_err(|e| format!("the particle engine {e}"))
 }
 
 /// Connects once the solver has published its segment (or `mesh.bin`),
@@ -434,7 +434,7 @@ fn coupled_loop(
     let inv_edge = inverse_cell_edges(mesh);
     // Whether the solver of the pending export adjusts its step.
     let mut adjustable = false;
-    let mut out = ParticleOutput::new(case)?;
+    let mut out = Writer::new(case)?;
     let mut progress: Option<Progress> = None;
     let mut first = true;
     loop {
@@ -452,11 +452,10 @@ fn coupled_loop(
             adjustable = info.adjustable;
             // The particles at the start (not after a restart: they are the
             // checkpoint's), and wherever the solver wrote its fields. The
-            // engine learns of a write with the next export, so the solver
-            // waits for this writing (before protocol v2 the engine guessed
-            // the write times and wrote while the solver ran its next step,
-            // a few tens of ms per write time on the riser, against being
-            // right whatever the solver's writeControl and timeFormat).
+            // engine learns of a write with the next export (right whatever
+            // the solver's writeControl and timeFormat); the solver waits
+            // only for the copy the background writer takes
+            // (crate::output::writer), a few ms, not for the files.
             let write_here = if first { !restarted } else { info.written };
             if first {
                 if !restarted {
@@ -466,7 +465,7 @@ fn coupled_loop(
                 first = false;
             }
             if write_here {
-                write_at(case, engine, &mut out, &info.time_name)?;
+                write_at(engine, &mut out, &info.time_name)?;
             }
             let count = sub_steps.count(info.time, info.coupling_dt);
             advance_coupling_step(engine, &gas, &mut imp, count).map_err(|e| {
@@ -504,7 +503,7 @@ fn coupled_loop(
     // said in its done status whether it wrote there.
     if let Some(w) = ex.written_at_end() {
         if (w.time - engine.time()).abs() <= 1e-9 * control.delta_t.max(w.time.abs()) {
-            if let Err(msg) = write_at(case, engine, &mut out, &w.name) {
+            if let Err(msg) = write_at(engine, &mut out, &w.name) {
                 ex.fail(&msg);
                 return Err(Error::Runtime(msg));
             }
@@ -521,7 +520,10 @@ fn coupled_loop(
         p.finish();
     }
     sub_steps.summary();
+    let pvd = out.pvd_path().to_path_buf();
+    let written = out.finish();
     ex.finish()?;
+    let (writes, busy) = written?;
     eprintln!(
         "cylflow: done at t = {} s: {}\n{}\nstage times:\n{}",
         crate::times::display_time(engine.time()),
@@ -529,7 +531,11 @@ fn coupled_loop(
         engine.schedule_report(),
         engine.report.times.report()
     );
-    eprintln!("cylflow: particles in {}", out.pvd_path().display());
+    eprintln!(
+        "cylflow: particles in {}{}",
+        pvd.display(),
+        writer_report(writes, busy)
+    );
     // A solver this run started on one rank (not one a batch script
     // started) that took most of the run while cores were idle.
     if solver.is_some() {

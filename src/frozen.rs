@@ -3,7 +3,7 @@
 
 use crate::config::CloudProperties;
 use crate::error::{Error, Result};
-use crate::output::ParticleOutput;
+use crate::output::Writer;
 use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
 use crate::times::{display_time, time_name};
 use std::path::Path;
@@ -30,10 +30,10 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         run.delta_t,
         run.end_time
     );
-    let mut out = ParticleOutput::new(case)?;
+    let mut out = Writer::new(case)?;
     if restart.is_none() {
         let name = time_name(engine.time(), 6);
-        write_output(case, &mut engine, &mut out, &name)?;
+        write_output(&mut engine, &mut out, &name)?;
     }
     let mut progress = Progress::new(engine.time(), run.end_time, opts.progress);
     // Times are counted in whole steps from the start (no drift from
@@ -49,11 +49,13 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         engine.step(run.delta_t)?;
         if (start_step + k).is_multiple_of(write_every) {
             let name = time_name(engine.time(), 6);
-            write_output(case, &mut engine, &mut out, &name)?;
+            write_output(&mut engine, &mut out, &name)?;
         }
         progress.update(engine.time(), "");
     }
     progress.finish();
+    let pvd = out.pvd_path().to_path_buf();
+    let (writes, busy) = out.finish()?;
     eprintln!(
         "cylflow: done at t = {} s; {}; stage times:\n{}",
         display_time(engine.time()),
@@ -61,9 +63,10 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         engine.report.times.report()
     );
     eprintln!(
-        "cylflow: {}; particles in {}",
+        "cylflow: {}; particles in {}{}",
         engine.counters_report(),
-        out.pvd_path().display()
+        pvd.display(),
+        crate::scene::writer_report(writes, busy)
     );
     Ok(())
 }

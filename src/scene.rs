@@ -10,7 +10,7 @@ use crate::coupling::{CouplingSettings, Deposit, Spreading};
 use crate::error::{Error, Result};
 use crate::gas::{Analytic, CellFields, GasProperties, GasSource};
 use crate::mesh::Mesh;
-use crate::output::ParticleOutput;
+use crate::output::Writer;
 use crate::pipeline::{Engine, EngineSetup, Outflow};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::Dispersion;
@@ -425,26 +425,29 @@ impl Progress {
     }
 }
 
-/// Writes the VTK file, the pvd and the checkpoint of the current time
-/// into the time directory `name` (in a coupled run the solver's own name
-/// of the time it wrote, so that they sit beside its fields).
-pub fn write_output(
-    case: &Path,
-    engine: &mut Engine,
-    out: &mut ParticleOutput,
-    name: &str,
-) -> Result<()> {
+/// Hands the VTK file, the pvd and the checkpoint of the current time over
+/// to the background writer, for the time directory `name` (in a coupled
+/// run the solver's own name of the time it wrote, so that they sit beside
+/// its fields).
+pub fn write_output(engine: &mut Engine, out: &mut Writer, name: &str) -> Result<()> {
     let t0 = Instant::now();
-    let written = out
-        .write(&engine.state.cloud, engine.time(), name)
-        .and_then(|_| {
-            crate::output::checkpoint::write(
-                case,
-                name,
-                &engine.state.cloud,
-                &engine.checkpoint_state(),
-            )
-        });
+    // A copy for the background writer (crate::output::writer): the output
+    // stage's time is the copy's and the hand-off's.
+    let handed = out.submit(
+        engine.state.cloud.clone(),
+        engine.checkpoint_state(),
+        engine.time(),
+        name,
+    );
     engine.report.times.output += t0.elapsed();
-    written.map(|_| ())
+    handed
+}
+
+/// The end-of-run log's words on the background writer.
+pub fn writer_report(writes: usize, busy: std::time::Duration) -> String {
+    format!(
+        " ({writes} write time{}, {:.2} s of writing in the background)",
+        if writes == 1 { "" } else { "s" },
+        busy.as_secs_f64()
+    )
 }

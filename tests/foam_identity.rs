@@ -132,9 +132,9 @@ fn cavity_cylflowfoam_equals_pisofoam_bitwise() {
 }
 
 /// Linear solvers for the serial/parallel comparison. The riser's own
-/// settings (GAMG, Gauss-Seidel smoothing) depend on the decomposition: GAMG
-/// agglomerates per processor and Gauss-Seidel sweeps each processor's cells
-/// in its own order, so serial and parallel runs differ at the level of the
+/// settings (incomplete-Cholesky PCG for p, Gauss-Seidel smoothing for the
+/// rest) depend on the decomposition: the DIC factors and the Gauss-Seidel
+/// sweeps take each processor's cells alone and in its own order, so serial and parallel runs differ at the level of the
 /// solver tolerance (1e-6), whatever the solver does. Krylov solvers with a
 /// diagonal (Jacobi) preconditioner perform the same arithmetic on any
 /// decomposition except for the summation order of the global dot products.

@@ -8,6 +8,8 @@
 //! - [`checkpoint`]: `CASE/<time>/cylflow.state`, bincode with a header,
 //!   beside OpenFOAM's time directory so that a restart from any written time
 //!   is natural.
+//! - [`writer`]: a run writes both in the background, from a copy of the
+//!   particles, while it goes on.
 //!
 //! ParaView: `scripts/paraview_cylinders.py` turns the points into oriented
 //! cylinders (Glyph filter); see that script for the manual steps.
@@ -19,8 +21,10 @@ pub mod checkpoint;
 pub mod plot;
 pub mod pvd;
 pub mod vtp;
+pub mod writer;
 
 pub use pvd::ParticleOutput;
+pub use writer::Writer;
 
 use std::io::Write;
 use std::path::Path;
