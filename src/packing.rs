@@ -127,6 +127,7 @@ use crate::error::{Error, Result};
 use crate::mesh::Mesh;
 use crate::physics::solids_stress::SolidsStressModel;
 use crate::state::{Cloud, Vec3};
+use nalgebra::Matrix3;
 use rayon::prelude::*;
 
 /// Relative residual at which the conjugate gradients stop, and their
@@ -236,6 +237,12 @@ pub struct Packing {
     /// Per cell: the shift that conserves momentum (m/s), the mass of the
     /// elements in it (kg) and its first moment (kg m).
     shift: Vec<Vec3>,
+    /// Per cell: whether no weight of its faces leaves [0, 1] anywhere in
+    /// it (a parallelepiped), so that an element's correction, shift
+    /// included, is the cell's linear field `at + grad x` (`linear_field`).
+    linear: Vec<bool>,
+    at: Vec<Vec3>,
+    grad: Vec<Matrix3<f64>>,
     hard_moment: Vec<Vec3>,
     /// Per element: its reach across a face (m) and its shares, see
     /// `shares`; the classes the reaches are for.
@@ -362,6 +369,12 @@ impl Packing {
             }
             cell_start.push(cell_faces.len() as u32);
         }
+        let linear = (0..n)
+            .map(|c| {
+                let cfs = &cell_faces[cell_start[c] as usize..cell_start[c + 1] as usize];
+                weights_stay_within(mesh, c as u32, cfs)
+            })
+            .collect();
         let g = gravity.norm();
         let height = if g > 0.0 {
             let gh = gravity / g;
@@ -400,6 +413,9 @@ impl Packing {
             elem_shares: Vec::new(),
             reach_of: Vec::new(),
             shift: vec![Vec3::zeros(); n],
+            linear,
+            at: vec![Vec3::zeros(); n],
+            grad: vec![Matrix3::<f64>::zeros(); n],
             hard_mass: vec![0.0; n],
             diag: vec![0.0; n],
             rhs: vec![0.0; n],
@@ -774,6 +790,37 @@ impl Packing {
         dv
     }
 
+    /// Per cell whose weights stay within [0, 1] (`linear`): the element
+    /// correction of `element_correction` plus the shift as one linear
+    /// field of the position, `at + grad x`, with
+    /// `at = shift + sum_f (1 - offset_f / h_f) du_f sign_f n_f` and
+    /// `grad = sum_f du_f sign_f n_f n_f^T / h_f`: the same correction
+    /// (up to rounding) for 12 numbers per cell instead of a pass over the
+    /// cell's faces per element, which was 30 of the dense bed's 80 ns per
+    /// particle-step in this stage.
+    fn linear_fields(&mut self) {
+        for c in 0..self.linear.len() {
+            if !self.linear[c] {
+                continue;
+            }
+            let (mut at, mut grad) = (self.shift[c], Matrix3::<f64>::zeros());
+            for f in &self.cell_faces[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
+            {
+                if f.face == NONE {
+                    continue;
+                }
+                let du = self.correction[f.face as usize] * f.sign;
+                if du == 0.0 {
+                    continue;
+                }
+                at += ((1.0 - f.offset * f.inv_h) * du) * f.n;
+                grad += (du * f.inv_h) * (f.n * f.n.transpose());
+            }
+            self.at[c] = at;
+            self.grad[c] = grad;
+        }
+    }
+
     /// Per cell the uniform shift that makes the momentum its elements get
     /// equal the impulse of the stress on the cell's faces (`shift`; module
     /// doc).
@@ -852,6 +899,7 @@ impl Packing {
             wall_impulse -= (dt * w.area * self.stress[w.cell as usize]) * w.n;
         }
         self.conserve_momentum(dt);
+        self.linear_fields();
         let this = &*self;
         let Cloud {
             classes,
@@ -877,7 +925,11 @@ impl Packing {
                 {
                     if cell != NONE {
                         let c = cell as usize;
-                        dv += this.element_correction(c, x) + this.shift[c];
+                        dv += if this.linear[c] {
+                            this.at[c] + this.grad[c] * x
+                        } else {
+                            this.element_correction(c, x) + this.shift[c]
+                        };
                     }
                 }
                 let dv = dv * (1.0 / n as f64);
@@ -893,5 +945,92 @@ impl Packing {
             wall_impulse,
             impulse,
         })
+    }
+}
+
+/// Whether every face weight `1 - (offset - n.x) / h` of cell `c` stays
+/// within [0, 1] at the cell's vertices, and so (being linear) everywhere
+/// in a convex cell: true on parallelepipeds (the box meshes of beds),
+/// where `element_correction`'s clamp never acts.
+fn weights_stay_within(mesh: &Mesh, c: u32, faces: &[CellFace]) -> bool {
+    const TOL: f64 = 1e-9;
+    mesh.cell_faces(c).iter().all(|&f| {
+        mesh.face(f).iter().all(|&v| {
+            let p = mesh.points()[v as usize];
+            faces.iter().filter(|cf| cf.face != NONE).all(|cf| {
+                let w = 1.0 - (cf.offset - cf.n.dot(&p)) * cf.inv_h;
+                (-TOL..=1.0 + TOL).contains(&w)
+            })
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::solids_stress::HarrisCrighton;
+    use rand::{RngExt, SeedableRng};
+    use rand_xoshiro::Xoshiro256PlusPlus;
+
+    fn packing(mesh: &Mesh) -> Packing {
+        let wall: Vec<bool> = (0..mesh.n_faces())
+            .map(|f| f >= mesh.n_internal_faces())
+            .collect();
+        let model = SolidsStressModel::HarrisCrighton(HarrisCrighton::default());
+        Packing::new(model, mesh, Vec3::new(0.0, 0.0, -9.81), &wall, &[]).unwrap()
+    }
+
+    /// On a box mesh every cell is linear, and the cell's linear field
+    /// gives each position the per-face correction plus the shift: to
+    /// rounding (1e-12 of the largest correction; the two sum the same
+    /// terms in another order).
+    #[test]
+    fn the_linear_field_of_a_box_cell_is_its_face_by_face_correction() {
+        let mesh = Mesh::box_mesh([3, 4, 5], [0.0, 0.0, 0.0], [0.03, 0.02, 0.05]).unwrap();
+        let mut p = packing(&mesh);
+        assert!(p.linear.iter().all(|&l| l));
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
+        for du in &mut p.correction {
+            *du = rng.random::<f64>() - 0.5;
+        }
+        for s in &mut p.shift {
+            *s = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
+        }
+        p.linear_fields();
+        for (c, b) in (0..mesh.n_cells()).map(|c| (c, mesh.cell_bbox(c as u32))) {
+            for _ in 0..20 {
+                let x =
+                    Vec3::from_fn(|k, _| b.min[k] + (b.max[k] - b.min[k]) * rng.random::<f64>());
+                let face_by_face = p.element_correction(c, &x) + p.shift[c];
+                let linear = p.at[c] + p.grad[c] * x;
+                assert!((face_by_face - linear).norm() < 1e-12, "cell {c} at {x:?}");
+            }
+        }
+    }
+
+    /// A cell whose face weights leave [0, 1] inside it (a hex with one
+    /// corner pulled out) keeps the face-by-face correction with its clamp.
+    #[test]
+    fn a_distorted_cell_keeps_the_clamped_correction() {
+        let bx = Mesh::box_mesh([2, 1, 1], [0.0, 0.0, 0.0], [0.02, 0.01, 0.01]).unwrap();
+        let mut points: Vec<[f64; 3]> = bx.points().iter().map(|p| [p.x, p.y, p.z]).collect();
+        // The corner of cell 0 at the origin, pulled out along -x.
+        let corner = points
+            .iter()
+            .position(|p| p.iter().all(|&x| x == 0.0))
+            .unwrap();
+        points[corner][0] = -0.008;
+        let faces: Vec<Vec<u32>> = (0..bx.n_faces() as u32)
+            .map(|f| bx.face(f).to_vec())
+            .collect();
+        let mesh = Mesh::from_parts(
+            points,
+            &faces,
+            bx.owner(),
+            bx.neighbour(),
+            bx.patches().to_vec(),
+        )
+        .unwrap();
+        assert_eq!(packing(&mesh).linear, [false, true]);
     }
 }
