@@ -190,6 +190,30 @@ struct Shares {
 /// Faces an element's volume can reach across at once (three on a hex).
 const MAX_SHARES: usize = 4;
 
+/// The fewest particles of a chunk of `update_fields`' sums.
+const CHUNK: usize = 4096;
+
+/// One cell's sums over a chunk of particles: solid volume (m3), mass
+/// (kg), momentum (kg m/s), and the mass and first moment of the elements
+/// whose centres are in it.
+#[derive(Clone, Copy, Debug, Default)]
+struct CellSums {
+    solid: f64,
+    mass: f64,
+    momentum: Vec3,
+    hard_mass: f64,
+    hard_moment: Vec3,
+}
+
+impl CellSums {
+    #[inline]
+    fn add(&mut self, volume: f64, mass: f64, v: Vec3) {
+        self.solid += volume;
+        self.mass += mass;
+        self.momentum += mass * v;
+    }
+}
+
 /// Counters of one packing stage.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PackingStats {
@@ -247,7 +271,8 @@ pub struct Packing {
     /// Per element: its reach across a face (m) and its shares, see
     /// `shares`; the classes the reaches are for.
     elem_reach: Vec<f64>,
-    elem_shares: Vec<Shares>,
+    /// The per-cell sums of each chunk of particles (`update_fields`).
+    acc: Vec<CellSums>,
     reach_of: Vec<crate::state::ParticleClass>,
     hard_mass: Vec<f64>,
     /// Conjugate-gradient work vectors (per cell) and the matrix diagonal.
@@ -410,7 +435,7 @@ impl Packing {
             correction: vec![0.0; nf],
             hard_moment: vec![Vec3::zeros(); n],
             elem_reach: Vec::new(),
-            elem_shares: Vec::new(),
+            acc: Vec::new(),
             reach_of: Vec::new(),
             shift: vec![Vec3::zeros(); n],
             linear,
@@ -458,19 +483,10 @@ impl Packing {
             self.theta_cap = self.model.fraction_at(self.stress_cap(rho_max));
             self.cap_density = rho_max;
         }
-        self.solid.fill(0.0);
-        self.mass.fill(0.0);
-        self.mean_velocity.fill(Vec3::zeros());
-        self.hard_mass.fill(0.0);
-        self.hard_moment.fill(Vec3::zeros());
         // Per element: the radius of its volume-equivalent sphere, how far
         // its volume reaches across a face (rebuilt when the cloud changes).
         if self.elem_reach.len() != cloud.n_elements_total() || self.reach_of != cloud.classes {
-            let reach: Vec<f64> = cloud
-                .classes
-                .iter()
-                .map(|c| (0.75 * c.element_volume() / std::f64::consts::PI).cbrt())
-                .collect();
+            let reach: Vec<f64> = cloud.classes.iter().map(element_reach).collect();
             self.elem_reach.clear();
             for i in 0..cloud.len() {
                 let r = reach[cloud.class[i] as usize];
@@ -488,48 +504,69 @@ impl Packing {
                 cloud.elem_cell[e]
             )));
         }
-        // The shares, element by element in parallel; the sums in element
-        // order (the same bits on any thread count).
-        let mut elem_shares = std::mem::take(&mut self.elem_shares);
-        elem_shares.resize(cloud.n_elements_total(), Shares::default());
+        // The sums over the particles in fixed chunks, each into its own
+        // per-cell sums, in parallel, then chunk by chunk in order: the same
+        // bits on any thread count. A chunk is at least twice the cells, so
+        // that the chunks' sums cost at most half a pass over the particles
+        // (a dilute scene is one chunk, summed serially as before).
+        let chunk = (2 * n).max(CHUNK);
+        let n_chunks = cloud.len().div_ceil(chunk).max(1);
+        let mut acc = std::mem::take(&mut self.acc);
+        acc.resize(n_chunks * n, CellSums::default());
         {
             let this = &*self;
-            let (cells, pos) = (&cloud.elem_cell, &cloud.elem_pos);
-            elem_shares.par_iter_mut().enumerate().for_each(|(e, sh)| {
-                let c = cells[e];
-                *sh = if c == NONE {
-                    Shares::default()
-                } else {
-                    this.shares(c as usize, &pos[e], this.elem_reach[e])
-                };
+            acc.par_chunks_mut(n).enumerate().for_each(|(k, sums)| {
+                sums.fill(CellSums::default());
+                let end = ((k + 1) * chunk).min(cloud.len());
+                for i in k * chunk..end {
+                    let rho = cloud.class_of(i).density;
+                    let v = cloud.vel[i];
+                    for e in cloud.elements(i) {
+                        let c = cloud.elem_cell[e];
+                        if c == NONE {
+                            continue;
+                        }
+                        let c = c as usize;
+                        let x = &cloud.elem_pos[e];
+                        let sh = this.shares(c, x, this.elem_reach[e]);
+                        let (ve, m) = (elem_volume[e], rho * elem_volume[e]);
+                        let mut own = 1.0;
+                        for j in 0..sh.n as usize {
+                            let share = sh.share[j];
+                            sums[sh.nb[j] as usize].add(share * ve, share * m, v);
+                            own -= share;
+                        }
+                        let s = &mut sums[c];
+                        s.add(own * ve, own * m, v);
+                        s.hard_mass += m;
+                        s.hard_moment += m * x;
+                    }
+                }
             });
         }
-        for i in 0..cloud.len() {
-            let rho = cloud.class_of(i).density;
-            let v = cloud.vel[i];
-            for e in cloud.elements(i) {
-                let c = cloud.elem_cell[e] as usize;
-                if c == NONE as usize {
-                    continue;
+        let per_cell = (
+            &mut self.solid[..],
+            &mut self.mass[..],
+            &mut self.mean_velocity[..],
+            &mut self.hard_mass[..],
+            &mut self.hard_moment[..],
+        );
+        per_cell.into_par_iter().enumerate().for_each(
+            |(c, (solid, mass, mv, hard_mass, hard_moment))| {
+                let mut t = CellSums::default();
+                for k in 0..n_chunks {
+                    let s = &acc[k * n + c];
+                    t.solid += s.solid;
+                    t.mass += s.mass;
+                    t.momentum += s.momentum;
+                    t.hard_mass += s.hard_mass;
+                    t.hard_moment += s.hard_moment;
                 }
-                let (ve, m) = (elem_volume[e], rho * elem_volume[e]);
-                let sh = &elem_shares[e];
-                let mut own = 1.0;
-                for k in 0..sh.n as usize {
-                    let (nb, share) = (sh.nb[k] as usize, sh.share[k]);
-                    self.solid[nb] += share * ve;
-                    self.mass[nb] += share * m;
-                    self.mean_velocity[nb] += (share * m) * v;
-                    own -= share;
-                }
-                self.solid[c] += own * ve;
-                self.mass[c] += own * m;
-                self.mean_velocity[c] += (own * m) * v;
-                self.hard_mass[c] += m;
-                self.hard_moment[c] += m * cloud.elem_pos[e];
-            }
-        }
-        self.elem_shares = elem_shares;
+                (*solid, *mass, *mv) = (t.solid, t.mass, t.momentum);
+                (*hard_mass, *hard_moment) = (t.hard_mass, t.hard_moment);
+            },
+        );
+        self.acc = acc;
         let vol = mesh.cell_volumes();
         for (c, v) in vol.iter().enumerate() {
             self.theta[c] = self.solid[c] / v;
@@ -948,6 +985,12 @@ impl Packing {
     }
 }
 
+/// How far an element's volume reaches across a face (m): the radius of
+/// its volume-equivalent sphere.
+fn element_reach(class: &crate::state::ParticleClass) -> f64 {
+    (0.75 * class.element_volume() / std::f64::consts::PI).cbrt()
+}
+
 /// Whether every face weight `1 - (offset - n.x) / h` of cell `c` stays
 /// within [0, 1] at the cell's vertices, and so (being linear) everywhere
 /// in a convex cell: true on parallelepipeds (the box meshes of beds),
@@ -1005,6 +1048,77 @@ mod tests {
                 let linear = p.at[c] + p.grad[c] * x;
                 assert!((face_by_face - linear).norm() < 1e-12, "cell {c} at {x:?}");
             }
+        }
+    }
+
+    /// The per-cell sums are summed in fixed chunks of particles (several
+    /// here: 10,000 beads in 60 cells), so that they come out the same bits
+    /// on 1, 2 and 3 threads; and they are the element-by-element sums, to
+    /// rounding (1e-12 relative).
+    #[test]
+    fn the_cell_sums_are_the_same_bits_on_any_thread_count() {
+        let mesh = Mesh::box_mesh([3, 4, 5], [0.0, 0.0, 0.0], [0.03, 0.04, 0.05]).unwrap();
+        let mut cloud = Cloud {
+            classes: vec![crate::state::ParticleClass {
+                name: "bead".into(),
+                length: 0.0,
+                diameter: 0.002,
+                density: 2500.0,
+                n_elements: 1,
+            }],
+            ..Default::default()
+        };
+        let mut rng = Xoshiro256PlusPlus::seed_from_u64(5);
+        for i in 0..10_000 {
+            let x = Vec3::new(0.03, 0.04, 0.05).component_mul(&Vec3::from_fn(|_, _| rng.random()));
+            let v = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
+            cloud.push(i, 0, x, v, crate::state::Quat::identity(), Vec3::zeros());
+        }
+        for e in 0..cloud.n_elements_total() {
+            cloud.elem_pos[e] = cloud.pos[e];
+            cloud.elem_cell[e] = mesh.locate(&cloud.pos[e], None).unwrap();
+        }
+        let volume = vec![cloud.classes[0].element_volume(); cloud.n_elements_total()];
+        assert!(cloud.len() > 2 * CHUNK.max(2 * mesh.n_cells()));
+        let fields = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut p = packing(&mesh);
+            pool.install(|| p.update_fields(&mesh, &cloud, &volume))
+                .unwrap();
+            (p.theta, p.mean_velocity, p.hard_moment)
+        };
+        let one = fields(1);
+        assert_eq!(one, fields(2));
+        assert_eq!(one, fields(3));
+        // Element by element, in particle order.
+        let p = packing(&mesh);
+        let (mut solid, mut momentum) = (
+            vec![0.0; mesh.n_cells()],
+            vec![Vec3::zeros(); mesh.n_cells()],
+        );
+        for (i, &ve) in volume.iter().enumerate() {
+            let (c, m) = (cloud.elem_cell[i] as usize, 2500.0 * ve);
+            let sh = p.shares(c, &cloud.elem_pos[i], element_reach(&cloud.classes[0]));
+            let mut own = 1.0;
+            for j in 0..sh.n as usize {
+                solid[sh.nb[j] as usize] += sh.share[j] * ve;
+                momentum[sh.nb[j] as usize] += (sh.share[j] * m) * cloud.vel[i];
+                own -= sh.share[j];
+            }
+            solid[c] += own * ve;
+            momentum[c] += (own * m) * cloud.vel[i];
+        }
+        for c in 0..mesh.n_cells() {
+            let theta = solid[c] / mesh.cell_volumes()[c];
+            assert!((one.0[c] - theta).abs() <= 1e-12 * theta, "cell {c}");
+            let u = momentum[c] / (2500.0 * solid[c]);
+            assert!(
+                (one.1[c] - u).norm() <= 1e-12 * u.norm().max(1e-3),
+                "cell {c}"
+            );
         }
     }
 
