@@ -263,7 +263,7 @@ pub struct Packing {
     shift: Vec<Vec3>,
     /// Per cell: whether no weight of its faces leaves [0, 1] anywhere in
     /// it (a parallelepiped), so that an element's correction, shift
-    /// included, is the cell's linear field `at + grad x` (`linear_field`).
+    /// included, is the cell's linear field `at + grad x` (`linear_fields`).
     linear: Vec<bool>,
     at: Vec<Vec3>,
     grad: Vec<Matrix3<f64>>,
@@ -509,6 +509,9 @@ impl Packing {
         // bits on any thread count. A chunk is at least twice the cells, so
         // that the chunks' sums cost at most half a pass over the particles
         // (a dilute scene is one chunk, summed serially as before).
+        if n == 0 {
+            return Ok(());
+        }
         let chunk = (2 * n).max(CHUNK);
         let n_chunks = cloud.len().div_ceil(chunk).max(1);
         let mut acc = std::mem::take(&mut self.acc);
