@@ -454,8 +454,9 @@ fn coupled_loop(
             // checkpoint's), and wherever the solver wrote its fields. The
             // engine learns of a write with the next export (right whatever
             // the solver's writeControl and timeFormat); the solver waits
-            // only for the copy the background writer takes
-            // (crate::output::writer), a few ms, not for the files.
+            // for the copy the background writer takes
+            // (crate::output::writer), a few ms, not for the files (unless
+            // the writer is still busy with the write time before).
             let write_here = if first { !restarted } else { info.written };
             if first {
                 if !restarted {
@@ -521,9 +522,17 @@ fn coupled_loop(
     }
     sub_steps.summary();
     let pvd = out.pvd_path().to_path_buf();
-    let written = out.finish();
+    // The last write times may still be on their way to the disk: the run
+    // ends once they are, and a failure among them fails both sides.
+    let (writes, busy) = match out.finish() {
+        Ok(w) => w,
+        Err(e) => {
+            let msg = format!("the particle engine {e}");
+            ex.fail(&msg);
+            return Err(Error::Runtime(msg));
+        }
+    };
     ex.finish()?;
-    let (writes, busy) = written?;
     eprintln!(
         "cylflow: done at t = {} s: {}\n{}\nstage times:\n{}",
         crate::times::display_time(engine.time()),

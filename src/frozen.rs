@@ -4,7 +4,7 @@
 use crate::config::CloudProperties;
 use crate::error::{Error, Result};
 use crate::output::Writer;
-use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
+use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output, writer_report};
 use crate::times::{display_time, time_name};
 use std::path::Path;
 
@@ -66,7 +66,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         "cylflow: {}; particles in {}{}",
         engine.counters_report(),
         pvd.display(),
-        crate::scene::writer_report(writes, busy)
+        writer_report(writes, busy)
     );
     Ok(())
 }

@@ -116,12 +116,14 @@
 //! # Cost
 //!
 //! Every DEM sub-step, from the element cells of that step's locate stage:
-//! one sequential pass over the elements (solid volume, mass and momentum per
-//! cell, in a fixed order: the same bits on any thread count), passes over
-//! the cells and faces (prediction, system, conjugate gradients over the
-//! cells that hold solids, a few tens of iterations on the Goldschmidt bed),
-//! and one parallel pass over the particles, into buffers sized once (no
-//! allocation in a step).
+//! one parallel pass over the elements (solid volume, mass and momentum per
+//! cell, summed in fixed chunks of particles and then chunk by chunk in
+//! order: the same bits on any thread count), passes over the cells and
+//! faces (prediction, system, conjugate gradients over the cells that hold
+//! solids, about 3 iterations per step on the Goldschmidt bed, and each
+//! parallelepiped cell's correction as a linear field of the position),
+//! and one parallel pass over the particles, into buffers kept between
+//! steps (no allocation once their sizes are reached).
 
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
@@ -189,6 +191,15 @@ struct Shares {
 
 /// Faces an element's volume can reach across at once (three on a hex).
 const MAX_SHARES: usize = 4;
+
+/// A cell's correction as a linear field of the position
+/// (`Packing::linear_fields`), and the box inside the cell where it holds.
+#[derive(Clone, Copy, Debug)]
+struct LinearCell {
+    at: Vec3,
+    grad: Matrix3<f64>,
+    inner: crate::mesh::Aabb,
+}
 
 /// The fewest particles of a chunk of `update_fields`' sums.
 const CHUNK: usize = 4096;
@@ -261,16 +272,20 @@ pub struct Packing {
     /// Per cell: the shift that conserves momentum (m/s), the mass of the
     /// elements in it (kg) and its first moment (kg m).
     shift: Vec<Vec3>,
-    /// Per cell: whether no weight of its faces leaves [0, 1] anywhere in
-    /// it (a parallelepiped), so that an element's correction, shift
-    /// included, is the cell's linear field `at + grad x` (`linear_fields`).
-    linear: Vec<bool>,
-    at: Vec<Vec3>,
-    grad: Vec<Matrix3<f64>>,
+    /// Per cell whose face weights stay within [0, 1] everywhere in it (a
+    /// parallelepiped): the linear field an element's correction is, shift
+    /// included (`linear_fields`), and the box inside the cell where it
+    /// applies; `None` for the other cells.
+    linear: Vec<Option<LinearCell>>,
+    /// The point the linear fields are written about (the mesh's centre:
+    /// no digits lost on a mesh far from the origin).
+    origin: Vec3,
     hard_moment: Vec<Vec3>,
-    /// Per element: its reach across a face (m) and its shares, see
-    /// `shares`; the classes the reaches are for.
+    /// Per element: its reach across a face (m) and, in a scene of one
+    /// chunk (`update_fields`), its shares, see `shares`; the classes the
+    /// reaches are for.
     elem_reach: Vec<f64>,
+    elem_shares: Vec<Shares>,
     /// The per-cell sums of each chunk of particles (`update_fields`).
     acc: Vec<CellSums>,
     reach_of: Vec<crate::state::ParticleClass>,
@@ -397,7 +412,11 @@ impl Packing {
         let linear = (0..n)
             .map(|c| {
                 let cfs = &cell_faces[cell_start[c] as usize..cell_start[c + 1] as usize];
-                weights_stay_within(mesh, c as u32, cfs)
+                weights_stay_within(mesh, c as u32, cfs).then(|| LinearCell {
+                    at: Vec3::zeros(),
+                    grad: Matrix3::zeros(),
+                    inner: *mesh.cell_inner_box(c as u32),
+                })
             })
             .collect();
         let g = gravity.norm();
@@ -435,12 +454,12 @@ impl Packing {
             correction: vec![0.0; nf],
             hard_moment: vec![Vec3::zeros(); n],
             elem_reach: Vec::new(),
+            elem_shares: Vec::new(),
             acc: Vec::new(),
             reach_of: Vec::new(),
             shift: vec![Vec3::zeros(); n],
             linear,
-            at: vec![Vec3::zeros(); n],
-            grad: vec![Matrix3::<f64>::zeros(); n],
+            origin: mesh.bbox().centre(),
             hard_mass: vec![0.0; n],
             diag: vec![0.0; n],
             rhs: vec![0.0; n],
@@ -504,20 +523,39 @@ impl Packing {
                 cloud.elem_cell[e]
             )));
         }
-        // The sums over the particles in fixed chunks, each into its own
-        // per-cell sums, in parallel, then chunk by chunk in order: the same
-        // bits on any thread count. A chunk is at least twice the cells, so
-        // that the chunks' sums cost at most half a pass over the particles
-        // (a dilute scene is one chunk, summed serially as before).
         if n == 0 {
             return Ok(());
         }
+        // The sums over the particles in fixed chunks, each into its own
+        // per-cell sums, in parallel, then chunk by chunk in order: the same
+        // bits on any thread count. A chunk is at least twice the cells, so
+        // that the chunks' sums cost at most half a pass over the particles.
+        // A scene with fewer particles than that is one chunk, summed
+        // serially; its shares are then worked out first, in parallel (with
+        // several chunks, inline: 12 ns per particle-step less on the dense
+        // bed than through the buffer).
         let chunk = (2 * n).max(CHUNK);
         let n_chunks = cloud.len().div_ceil(chunk).max(1);
+        let mut elem_shares = std::mem::take(&mut self.elem_shares);
+        if n_chunks == 1 {
+            elem_shares.resize(cloud.n_elements_total(), Shares::default());
+            let this = &*self;
+            let (cells, pos) = (&cloud.elem_cell, &cloud.elem_pos);
+            elem_shares.par_iter_mut().enumerate().for_each(|(e, sh)| {
+                let c = cells[e];
+                *sh = if c == NONE {
+                    Shares::default()
+                } else {
+                    this.shares(c as usize, &pos[e], this.elem_reach[e])
+                };
+            });
+        } else {
+            elem_shares.clear();
+        }
         let mut acc = std::mem::take(&mut self.acc);
         acc.resize(n_chunks * n, CellSums::default());
         {
-            let this = &*self;
+            let (this, shares) = (&*self, &elem_shares);
             acc.par_chunks_mut(n).enumerate().for_each(|(k, sums)| {
                 sums.fill(CellSums::default());
                 let end = ((k + 1) * chunk).min(cloud.len());
@@ -531,7 +569,11 @@ impl Packing {
                         }
                         let c = c as usize;
                         let x = &cloud.elem_pos[e];
-                        let sh = this.shares(c, x, this.elem_reach[e]);
+                        let sh = if shares.is_empty() {
+                            this.shares(c, x, this.elem_reach[e])
+                        } else {
+                            shares[e]
+                        };
                         let (ve, m) = (elem_volume[e], rho * elem_volume[e]);
                         let mut own = 1.0;
                         for j in 0..sh.n as usize {
@@ -570,6 +612,7 @@ impl Packing {
             },
         );
         self.acc = acc;
+        self.elem_shares = elem_shares;
         let vol = mesh.cell_volumes();
         for (c, v) in vol.iter().enumerate() {
             self.theta[c] = self.solid[c] / v;
@@ -832,15 +875,16 @@ impl Packing {
 
     /// Per cell whose weights stay within [0, 1] (`linear`): the element
     /// correction of `element_correction` plus the shift as one linear
-    /// field of the position, `at + grad x`, with
-    /// `at = shift + sum_f (1 - offset_f / h_f) du_f sign_f n_f` and
-    /// `grad = sum_f du_f sign_f n_f n_f^T / h_f`: the same correction
-    /// (up to rounding) for 12 numbers per cell instead of a pass over the
-    /// cell's faces per element, which was 30 of the dense bed's 80 ns per
-    /// particle-step in this stage.
+    /// field of the position about `origin` x_0, `at + grad (x - x_0)`, with
+    /// `at = shift + sum_f (1 - (offset_f - n_f . x_0) / h_f) du_f sign_f n_f`
+    /// and `grad = sum_f du_f sign_f n_f n_f^T / h_f`: the same correction
+    /// (up to rounding) for an element inside the cell, for 12 numbers per
+    /// cell instead of a pass over the cell's faces per element, which was
+    /// 30 of the dense bed's 80 ns per particle-step in this stage.
     fn linear_fields(&mut self) {
+        let x0 = self.origin;
         for c in 0..self.linear.len() {
-            if !self.linear[c] {
+            if self.linear[c].is_none() || !(self.hard_mass[c] > 0.0) {
                 continue;
             }
             let (mut at, mut grad) = (self.shift[c], Matrix3::<f64>::zeros());
@@ -853,11 +897,25 @@ impl Packing {
                 if du == 0.0 {
                     continue;
                 }
-                at += ((1.0 - f.offset * f.inv_h) * du) * f.n;
+                at += ((1.0 - (f.offset - f.n.dot(&x0)) * f.inv_h) * du) * f.n;
                 grad += (du * f.inv_h) * (f.n * f.n.transpose());
             }
-            self.at[c] = at;
-            self.grad[c] = grad;
+            if let Some(l) = &mut self.linear[c] {
+                (l.at, l.grad) = (at, grad);
+            }
+        }
+    }
+
+    /// The velocity change of an element at `x` in cell `c`: the cell's
+    /// linear field where no weight can leave [0, 1], inside the cell (its
+    /// inner box); elsewhere, as for an element outside its cell (outside
+    /// the mesh, given its centroid's cell by the locate), the clamped
+    /// weights face by face, and the shift.
+    #[inline]
+    fn element_velocity_change(&self, c: usize, x: &Vec3) -> Vec3 {
+        match &self.linear[c] {
+            Some(l) if l.inner.contains(x) => l.at + l.grad * (x - self.origin),
+            _ => self.element_correction(c, x) + self.shift[c],
         }
     }
 
@@ -965,11 +1023,7 @@ impl Packing {
                 {
                     if cell != NONE {
                         let c = cell as usize;
-                        dv += if this.linear[c] {
-                            this.at[c] + this.grad[c] * x
-                        } else {
-                            this.element_correction(c, x) + this.shift[c]
-                        };
+                        dv += this.element_velocity_change(c, x);
                     }
                 }
                 let dv = dv * (1.0 / n as f64);
@@ -1034,7 +1088,7 @@ mod tests {
     fn the_linear_field_of_a_box_cell_is_its_face_by_face_correction() {
         let mesh = Mesh::box_mesh([3, 4, 5], [0.0, 0.0, 0.0], [0.03, 0.02, 0.05]).unwrap();
         let mut p = packing(&mesh);
-        assert!(p.linear.iter().all(|&l| l));
+        assert!(p.linear.iter().all(Option::is_some));
         let mut rng = Xoshiro256PlusPlus::seed_from_u64(3);
         for du in &mut p.correction {
             *du = rng.random::<f64>() - 0.5;
@@ -1042,14 +1096,25 @@ mod tests {
         for s in &mut p.shift {
             *s = Vec3::from_fn(|_, _| rng.random::<f64>() - 0.5);
         }
+        for m in &mut p.hard_mass {
+            *m = 1.0;
+        }
         p.linear_fields();
         for (c, b) in (0..mesh.n_cells()).map(|c| (c, mesh.cell_bbox(c as u32))) {
             for _ in 0..20 {
                 let x =
                     Vec3::from_fn(|k, _| b.min[k] + (b.max[k] - b.min[k]) * rng.random::<f64>());
                 let face_by_face = p.element_correction(c, &x) + p.shift[c];
-                let linear = p.at[c] + p.grad[c] * x;
+                let linear = p.element_velocity_change(c, &x);
                 assert!((face_by_face - linear).norm() < 1e-12, "cell {c} at {x:?}");
+                // Outside the cell (an element outside the mesh keeps its
+                // centroid's cell): the clamped weights, not the linear
+                // field's extrapolation.
+                let out = x + Vec3::new(0.0, 0.0, 0.05);
+                assert_eq!(
+                    p.element_velocity_change(c, &out),
+                    p.element_correction(c, &out) + p.shift[c]
+                );
             }
         }
     }
@@ -1148,6 +1213,7 @@ mod tests {
             bx.patches().to_vec(),
         )
         .unwrap();
-        assert_eq!(packing(&mesh).linear, [false, true]);
+        let linear: Vec<bool> = packing(&mesh).linear.iter().map(Option::is_some).collect();
+        assert_eq!(linear, [false, true]);
     }
 }

@@ -336,20 +336,28 @@ fn shm_header(channel: &str) -> Option<Header> {
 }
 
 /// Waits until the solver on `channel` exports a step index `>= step` at
-/// least 2 steps away from a write step (no write is under way: every
-/// written time is complete); panics with the log after `limit`.
+/// least 2 steps away from a write step, and the engine's background writer
+/// has put the particles of every time the solver wrote on disk (so every
+/// written time is complete: a process killed now loses none); panics with
+/// the log after `limit`.
 fn wait_for_step(
+    case: &Path,
     channel: &str,
-    step: u64,
-    write_interval: u64,
+    (step, write_interval): (u64, u64),
     limit: Duration,
     log: &Path,
 ) -> Header {
     let t0 = Instant::now();
+    let particles_written = || {
+        written_times(case)
+            .iter()
+            .all(|t| cylflow::output::checkpoint::path(case, t).is_file())
+    };
     loop {
         if let Some(h) = shm_header(channel)
             && h.step >= step
             && (2..=write_interval - 2).contains(&(h.step % write_interval))
+            && particles_written()
         {
             return h;
         }
@@ -933,9 +941,9 @@ fn killed_solver_stops_the_engine() {
     // cylflow names its channel after its pid (src/coupled.rs).
     let channel = format!("cylflow-{}", engine.id());
     let h = wait_for_step(
+        &case,
         &channel,
-        FAULT_KILL_AFTER,
-        FAULT_WRITE_INTERVAL as u64,
+        (FAULT_KILL_AFTER, FAULT_WRITE_INTERVAL as u64),
         Duration::from_secs(120),
         &case.join("log.cylflowFoam"),
     );
@@ -983,9 +991,9 @@ fn killed_engine_stops_the_solver() {
         .spawn()
         .expect("start cylflow --attach");
     let h = wait_for_step(
+        &case,
         &channel,
-        FAULT_KILL_AFTER,
-        FAULT_WRITE_INTERVAL as u64,
+        (FAULT_KILL_AFTER, FAULT_WRITE_INTERVAL as u64),
         Duration::from_secs(120),
         &log_path,
     );
@@ -1052,6 +1060,32 @@ fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
         "the solver was not told:\n{solver_log}"
     );
     assert!(case.join("0.01").join("cylflow.state").is_file());
+}
+
+/// The particles of the last written time (the end time) are written in
+/// the background after the solver has finished its last step: a failure
+/// there still fails the run, names the time and the file, and the solver
+/// is told, so that neither side reports success.
+#[test]
+fn an_output_that_cannot_be_written_at_the_end_fails_the_run() {
+    let case = column("coupled-unwritable-end", "0.03", 10, false);
+    let blocked = case.join("0.03").join("cylflow.state");
+    std::fs::create_dir_all(&blocked).expect("block the checkpoint");
+    let case_arg = case.display().to_string();
+    let out = cylflow(&case, &["run", &case_arg, "--no-progress"])
+        .output()
+        .expect("start cylflow");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "cylflow exited 0:\n{err}");
+    assert!(
+        err.contains("could not write t = 0.03 s") && err.contains("cylflow.state"),
+        "the error does not name the time and the file:\n{err}"
+    );
+    assert!(
+        !err.contains("cylflow: done at"),
+        "the run reported success:\n{err}"
+    );
+    assert!(case.join("0.02").join("cylflow.state").is_file());
 }
 
 /// The solver alone decides when it writes and how it names its times

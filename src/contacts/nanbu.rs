@@ -240,6 +240,15 @@ pub fn stream_seed(seed: u64, cell_key: u64, step: u64) -> u64 {
     crate::rng::stream_seed(seed, crate::rng::Purpose::Collisions, cell_key, step)
 }
 
+/// A uniform index in `0..n` by Lemire's multiply-shift (the high word of
+/// a 64 x 64-bit product): no 64-bit division, which at 40-90 cycles per
+/// draw was a large part of the shuffle of a dense cell. Its bias, below
+/// n / 2^64, is far beyond anything a run can resolve.
+#[inline]
+fn below(rng: &mut Xoshiro256PlusPlus, n: usize) -> usize {
+    ((u128::from(rng.next_u64()) * n as u128) >> 64) as usize
+}
+
 /// Uniform double in [0, 1) from the top 53 bits.
 #[inline]
 fn uniform(rng: &mut Xoshiro256PlusPlus) -> f64 {
@@ -501,8 +510,7 @@ fn collide_cell(
         }
         // Random disjoint pairs: Fisher-Yates shuffle of the cell.
         for i in (1..n).rev() {
-            let j = (rng.next_u64() % (i as u64 + 1)) as usize;
-            cell.swap(i, j);
+            cell.swap(i, below(rng, i + 1));
         }
         let pfac = c_n * w_over_v * dt_sub;
         for k in 0..npair {

@@ -5,20 +5,29 @@
 //! Why: one write time of the Goldschmidt bed's 24,750 beads takes about
 //! 90 ms (the `.vtp`'s XML text and the checkpoint, each written through a
 //! temporary file with fsync and rename; `cargo bench --bench output`),
-//! against 1.4 ms for the copy. Written in line, the 21 write times of 1 s
-//! of the bed were 16 % of its run with an adjustable step (2.6 of 19.1 s);
-//! in the background they overlap with the steps and with the time the
-//! engine waits for the gas solver, when a core is idle anyway: the run took
-//! 16.6 s, with the same bits.
+//! against 1.4 ms for the copy. Written in line, the output stage took 2.6
+//! s (14 %) of a 19.1 s run of 1 s of the bed with an adjustable step (21
+//! write times); in the background the copies take 0.03 s and the writer's
+//! 2.2 s overlap with the steps and, with a serial gas solver, with the
+//! time the engine waits for it, when the second core is idle. (With the
+//! gas decomposed, or `--threads` at the core count, the writer shares the
+//! cores with them for those 2.2 s.) The run took 16.6 s, the same bits.
 //!
 //! What stays as it was: the files of one write time are complete when
 //! their names appear (temporary file and rename), the write times are
-//! written in order (one writer, a queue of one: a run that writes faster
-//! than the disk waits at the hand-off, so that at most two copies exist),
+//! written in order (one writer; a hand-off waits until it has finished the
+//! write time before, so that at most one is being written and one waits),
 //! and the run does not end, successfully or not, before everything handed
 //! over is written ([`Writer::finish`], and the drop of a writer that was
-//! not finished). A write that fails stops the run at the next hand-off or
-//! at its end, with the time and the file that failed.
+//! not finished). A write that fails stops the run at the next hand-off
+//! that finds the writer stopped (the one after the failing write time, or
+//! the one after that) or at its end, with the time and the file that
+//! failed. What a run cannot do is finish writing when it is killed
+//! (SIGKILL, or a batch system's SIGTERM): then the write time under way is
+//! lost, as it was when the engine wrote in line. The time directories
+//! before it are complete; a restart goes on from the latest of them
+//! (`startFrom startTime; startTime T;`: `cylflow run` says so when the
+//! latest time has gas fields but no checkpoint).
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -53,6 +62,8 @@ pub struct Writer {
     thread: Option<JoinHandle<Done>>,
     /// Set when the thread has stopped at a failure.
     failed: Receiver<()>,
+    /// The failure, once a hand-off has found the thread stopped.
+    stopped: Option<String>,
     pvd: PathBuf,
 }
 
@@ -63,7 +74,8 @@ impl Writer {
         let mut out = ParticleOutput::new(case)?;
         let pvd = out.pvd_path();
         let case = case.to_path_buf();
-        let (queue, jobs) = sync_channel::<Job>(1);
+        // A rendezvous: a hand-off waits until the writer takes it.
+        let (queue, jobs) = sync_channel::<Job>(0);
         let (fail, failed) = sync_channel::<()>(1);
         let thread = std::thread::Builder::new()
             .name("cylflow-output".into())
@@ -98,6 +110,7 @@ impl Writer {
             queue: Some(queue),
             thread: Some(thread),
             failed,
+            stopped: None,
             pvd,
         })
     }
@@ -108,8 +121,8 @@ impl Writer {
     }
 
     /// Hands one write time over: the particles at `time`, into the time
-    /// directory `name`. Waits while the previous write time is still
-    /// queued. An earlier write that failed is this call's error.
+    /// directory `name`. Waits while the writer is still busy with the write
+    /// time before. An earlier write that failed is this call's error.
     pub fn submit(
         &mut self,
         cloud: Cloud,
@@ -137,6 +150,9 @@ impl Writer {
     /// Waits for every write time handed over; returns how many were
     /// written and the writer's time, or the first failure.
     pub fn finish(mut self) -> Result<(usize, Duration)> {
+        if let Some(msg) = self.stopped.take() {
+            return Err(Error::Runtime(msg));
+        }
         self.queue = None;
         match self.join() {
             Some(Done { error: Some(e), .. }) => Err(e),
@@ -145,13 +161,18 @@ impl Writer {
         }
     }
 
-    /// The writer's failure, once it has stopped.
+    /// The writer's failure, once it has stopped (kept for [`Self::finish`]
+    /// and later hand-offs).
     fn stop(&mut self) -> Error {
-        self.queue = None;
-        match self.join() {
-            Some(Done { error: Some(e), .. }) => e,
-            _ => unexpected(),
+        if self.stopped.is_none() {
+            self.queue = None;
+            let e = match self.join() {
+                Some(Done { error: Some(e), .. }) => e,
+                _ => unexpected(),
+            };
+            self.stopped = Some(e.to_string());
         }
+        Error::Runtime(self.stopped.clone().unwrap_or_default())
     }
 
     fn join(&mut self) -> Option<Done> {
@@ -268,6 +289,8 @@ mod tests {
             e.contains("t = 0.1 s") && e.contains("cylflow.state"),
             "{e}"
         );
+        let e = w.finish().expect_err("the finish fails too").to_string();
+        assert!(e.contains("t = 0.1 s"), "{e}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
