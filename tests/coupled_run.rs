@@ -1034,21 +1034,9 @@ fn killed_engine_stops_the_solver() {
 /// written time stays complete.
 #[test]
 fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
-    let case = column("coupled-unwritable", "0.05", 10, false);
     // The second written time (the column's fluid step is 1e-3 s).
-    let blocked = case.join("0.02").join("cylflow.state");
-    std::fs::create_dir_all(&blocked).expect("block the checkpoint");
-    let case_arg = case.display().to_string();
     let started = Instant::now();
-    let out = cylflow(&case, &["run", &case_arg, "--no-progress"])
-        .output()
-        .expect("start cylflow");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!out.status.success(), "cylflow exited 0:\n{err}");
-    assert!(
-        err.contains("could not write t = 0.02 s") && err.contains("cylflow.state"),
-        "the error does not name the time and the file:\n{err}"
-    );
+    let case = run_with_blocked_checkpoint("coupled-unwritable", "0.05", "0.02");
     assert!(
         started.elapsed() < Duration::from_secs(60),
         "took {:?}",
@@ -1064,13 +1052,22 @@ fn an_output_that_cannot_be_written_stops_both_sides_clearly() {
 
 /// The particles of the last written time (the end time) are written in
 /// the background after the solver has finished its last step: a failure
-/// there still fails the run, names the time and the file, and the solver
-/// is told, so that neither side reports success.
+/// there still fails the run (`cylflow run`, which started the solver,
+/// exits non-zero naming the time and the file, and reports no success;
+/// the solver has ended its own run by then).
 #[test]
 fn an_output_that_cannot_be_written_at_the_end_fails_the_run() {
-    let case = column("coupled-unwritable-end", "0.03", 10, false);
-    let blocked = case.join("0.03").join("cylflow.state");
-    std::fs::create_dir_all(&blocked).expect("block the checkpoint");
+    let case = run_with_blocked_checkpoint("coupled-unwritable-end", "0.03", "0.03");
+    assert!(case.join("0.02").join("cylflow.state").is_file());
+}
+
+/// The column to `end`, its checkpoint at `blocked` made unwritable (a
+/// directory in its place): the run must fail, name the time and the
+/// file, and not report success. Returns the case.
+fn run_with_blocked_checkpoint(name: &str, end: &str, blocked: &str) -> PathBuf {
+    let case = column(name, end, 10, false);
+    let place = case.join(blocked).join("cylflow.state");
+    std::fs::create_dir_all(&place).expect("block the checkpoint");
     let case_arg = case.display().to_string();
     let out = cylflow(&case, &["run", &case_arg, "--no-progress"])
         .output()
@@ -1078,14 +1075,14 @@ fn an_output_that_cannot_be_written_at_the_end_fails_the_run() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "cylflow exited 0:\n{err}");
     assert!(
-        err.contains("could not write t = 0.03 s") && err.contains("cylflow.state"),
+        err.contains(&format!("could not write t = {blocked} s")) && err.contains("cylflow.state"),
         "the error does not name the time and the file:\n{err}"
     );
     assert!(
         !err.contains("cylflow: done at"),
         "the run reported success:\n{err}"
     );
-    assert!(case.join("0.02").join("cylflow.state").is_file());
+    case
 }
 
 /// The solver alone decides when it writes and how it names its times
