@@ -523,7 +523,8 @@ fn coupled_loop(
     sub_steps.summary();
     let pvd = out.pvd_path().to_path_buf();
     // The last write times may still be on their way to the disk: the run
-    // ends once they are, and a failure among them fails both sides.
+    // ends once they are, and a failure among them fails it (the solver is
+    // told if it still waits; at the very end it has finished already).
     let (writes, busy) = match out.finish() {
         Ok(w) => w,
         Err(e) => {
