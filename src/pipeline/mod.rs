@@ -49,6 +49,7 @@ use crate::physics::{ForceCtx, ForceSettings, ForceWorkspace, GasAt, GasSample};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::{Dispersion, SeenGas, TurbulentDispersion};
 use outflow::StepAt;
+use rayon::prelude::*;
 use schedule::{BlockStage, Item, Needs, Pass, PassCtx, Plan};
 use std::time::Instant;
 
@@ -441,27 +442,6 @@ impl Engine {
         )
     }
 
-    /// The gas at element `e` without the turbulent fluctuation (the
-    /// analytic gas's stored sample has it once the gather stage ran).
-    fn element_gas(&self, e: usize) -> GasSample {
-        match &self.stages.gas {
-            GasSource::Cells(f) => cell_gas(
-                f,
-                self.stages.gas_props.rho,
-                self.stages.interpolation,
-                self.stages.mesh.as_ref(),
-                None,
-                self.state.cloud.n_elements_total(),
-            )
-            .at(
-                e,
-                self.state.cloud.elem_cell[e],
-                &self.state.cloud.elem_pos[e],
-            ),
-            GasSource::Analytic(_) => self.work.samples[e],
-        }
-    }
-
     /// Stage 2: the gas every element sees. Cell fields are read by the
     /// force stage itself ([`CellGas`]); an analytic gas is sampled here into
     /// one [`GasSample`] per element. Plus the turbulent fluctuation of each
@@ -480,27 +460,65 @@ impl Engine {
             return Ok(());
         }
         // Per-particle k, epsilon (element average), slip speed and response
-        // time (m / mean drag coefficient of the last step).
-        for i in 0..self.state.cloud.len() {
-            let r = self.state.cloud.elements(i);
-            let n = r.len() as f64;
-            let (mut k, mut eps, mut u) = (0.0, 0.0, Vec3::zeros());
-            for e in r {
-                let g = self.element_gas(e);
-                k += g.k;
-                eps += g.epsilon;
-                u += g.u;
-            }
-            self.work.seen_k[i] = k / n;
-            self.work.seen_eps[i] = eps / n;
-            self.work.rel_speed[i] = (u / n - self.state.cloud.vel[i]).norm();
-            let lin = &self.work.forces.lin[i];
-            let beta = (lin.trans_par + 2.0 * lin.trans_perp) / 3.0;
-            self.state.tau_p[i] = if beta > 0.0 {
-                self.state.cloud.class_of(i).mass() / beta
-            } else {
-                f64::INFINITY
+        // time (m / mean drag coefficient of the last step), particle by
+        // particle in parallel (each reads only its own elements: the same
+        // bits on any thread count; serial, this was 14 % of the riser's
+        // particle stages).
+        {
+            let Engine {
+                state,
+                stages,
+                work,
+                ..
+            } = &mut *self;
+            let cloud = &state.cloud;
+            let cells = match &stages.gas {
+                GasSource::Cells(f) => Some(cell_gas(
+                    f,
+                    stages.gas_props.rho,
+                    stages.interpolation,
+                    stages.mesh.as_ref(),
+                    None,
+                    cloud.n_elements_total(),
+                )),
+                GasSource::Analytic(_) => None,
             };
+            // Without the turbulent fluctuation (an analytic gas's samples
+            // get it below).
+            let (samples, lin) = (&work.samples, &work.forces.lin);
+            let gas_at = |e: usize| match &cells {
+                Some(g) => g.at(e, cloud.elem_cell[e], &cloud.elem_pos[e]),
+                None => samples[e],
+            };
+            let seen = (
+                &mut work.seen_k[..],
+                &mut work.seen_eps[..],
+                &mut work.rel_speed[..],
+                &mut state.tau_p[..],
+            );
+            seen.into_par_iter()
+                .enumerate()
+                .for_each(|(i, (k_i, eps_i, w_i, tau_i))| {
+                    let r = cloud.elements(i);
+                    let n = r.len() as f64;
+                    let (mut k, mut eps, mut u) = (0.0, 0.0, Vec3::zeros());
+                    for e in r {
+                        let g = gas_at(e);
+                        k += g.k;
+                        eps += g.epsilon;
+                        u += g.u;
+                    }
+                    *k_i = k / n;
+                    *eps_i = eps / n;
+                    *w_i = (u / n - cloud.vel[i]).norm();
+                    let l = &lin[i];
+                    let beta = (l.trans_par + 2.0 * l.trans_perp) / 3.0;
+                    *tau_i = if beta > 0.0 {
+                        cloud.class_of(i).mass() / beta
+                    } else {
+                        f64::INFINITY
+                    };
+                });
         }
         let seen = SeenGas {
             ids: &self.state.cloud.id,
