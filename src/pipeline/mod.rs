@@ -462,8 +462,8 @@ impl Engine {
         // Per-particle k, epsilon (element average), slip speed and response
         // time (m / mean drag coefficient of the last step), particle by
         // particle in parallel (each reads only its own elements: the same
-        // bits on any thread count; serial, this was 14 % of the riser's
-        // particle stages).
+        // bits on any thread count; serial, it was a tenth of the riser's
+        // gather stage, the rest being the eddies' own advance).
         {
             let Engine {
                 state,
