@@ -13,7 +13,7 @@ use crate::exchange::{CouplingSettings, Exchange, ExportView, ImportView, Transp
 use crate::gas::{GasSource, Interpolation};
 use crate::output::Writer;
 use crate::pipeline::Engine;
-use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output, writer_report};
+use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
 use crate::solver_process::{SolverProcess, decomposed_ranks};
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -521,11 +521,10 @@ fn coupled_loop(
         p.finish();
     }
     sub_steps.summary();
-    let pvd = out.pvd_path().to_path_buf();
     // The last write times may still be on their way to the disk: the run
     // ends once they are, and a failure among them fails it (the solver is
     // told if it still waits; at the very end it has finished already).
-    let (writes, busy) = match out.finish() {
+    let written = match out.finish() {
         Ok(w) => w,
         Err(e) => {
             let msg = format!("the particle engine {e}");
@@ -541,11 +540,7 @@ fn coupled_loop(
         engine.schedule_report(),
         engine.report.times.report()
     );
-    eprintln!(
-        "cylflow: particles in {}{}",
-        pvd.display(),
-        writer_report(writes, busy)
-    );
+    eprintln!("cylflow: particles in {written}");
     // A solver this run started on one rank (not one a batch script
     // started) that took most of the run while cores were idle.
     if solver.is_some() {

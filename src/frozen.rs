@@ -4,7 +4,7 @@
 use crate::config::CloudProperties;
 use crate::error::{Error, Result};
 use crate::output::Writer;
-use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output, writer_report};
+use crate::scene::{Progress, RunOptions, build_engine, restart_file, write_output};
 use crate::times::{display_time, time_name};
 use std::path::Path;
 
@@ -54,8 +54,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         progress.update(engine.time(), "");
     }
     progress.finish();
-    let pvd = out.pvd_path().to_path_buf();
-    let (writes, busy) = out.finish()?;
+    let written = out.finish()?;
     eprintln!(
         "cylflow: done at t = {} s; {}; stage times:\n{}",
         display_time(engine.time()),
@@ -63,10 +62,8 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
         engine.report.times.report()
     );
     eprintln!(
-        "cylflow: {}; particles in {}{}",
-        engine.counters_report(),
-        pvd.display(),
-        writer_report(writes, busy)
+        "cylflow: {}; particles in {written}",
+        engine.counters_report()
     );
     Ok(())
 }

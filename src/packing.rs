@@ -193,12 +193,12 @@ struct Shares {
 const MAX_SHARES: usize = 4;
 
 /// A cell's correction as a linear field of the position
-/// (`Packing::linear_fields`), and the box inside the cell where it holds.
+/// (`Packing::linear_fields`); it holds inside the cell (its inner box,
+/// [`Mesh::cell_inner_box`]).
 #[derive(Clone, Copy, Debug)]
 struct LinearCell {
     at: Vec3,
     grad: Matrix3<f64>,
-    inner: crate::mesh::Aabb,
 }
 
 /// The fewest particles of a chunk of `update_fields`' sums.
@@ -415,7 +415,6 @@ impl Packing {
                 weights_stay_within(mesh, c as u32, cfs).then(|| LinearCell {
                     at: Vec3::zeros(),
                     grad: Matrix3::zeros(),
-                    inner: *mesh.cell_inner_box(c as u32),
                 })
             })
             .collect();
@@ -912,9 +911,11 @@ impl Packing {
     /// the mesh, given its centroid's cell by the locate), the clamped
     /// weights face by face, and the shift.
     #[inline]
-    fn element_velocity_change(&self, c: usize, x: &Vec3) -> Vec3 {
+    fn element_velocity_change(&self, mesh: &Mesh, c: usize, x: &Vec3) -> Vec3 {
         match &self.linear[c] {
-            Some(l) if l.inner.contains(x) => l.at + l.grad * (x - self.origin),
+            Some(l) if mesh.cell_inner_box(c as u32).contains(x) => {
+                l.at + l.grad * (x - self.origin)
+            }
             _ => self.element_correction(c, x) + self.shift[c],
         }
     }
@@ -1023,7 +1024,7 @@ impl Packing {
                 {
                     if cell != NONE {
                         let c = cell as usize;
-                        dv += this.element_velocity_change(c, x);
+                        dv += this.element_velocity_change(mesh, c, x);
                     }
                 }
                 let dv = dv * (1.0 / n as f64);
@@ -1105,14 +1106,14 @@ mod tests {
                 let x =
                     Vec3::from_fn(|k, _| b.min[k] + (b.max[k] - b.min[k]) * rng.random::<f64>());
                 let face_by_face = p.element_correction(c, &x) + p.shift[c];
-                let linear = p.element_velocity_change(c, &x);
+                let linear = p.element_velocity_change(&mesh, c, &x);
                 assert!((face_by_face - linear).norm() < 1e-12, "cell {c} at {x:?}");
                 // Outside the cell (an element outside the mesh keeps its
                 // centroid's cell): the clamped weights, not the linear
                 // field's extrapolation.
                 let out = x + Vec3::new(0.0, 0.0, 0.05);
                 assert_eq!(
-                    p.element_velocity_change(c, &out),
+                    p.element_velocity_change(&mesh, c, &out),
                     p.element_correction(c, &out) + p.shift[c]
                 );
             }

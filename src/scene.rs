@@ -442,12 +442,3 @@ pub fn write_output(engine: &mut Engine, out: &mut Writer, name: &str) -> Result
     engine.report.times.output += t0.elapsed();
     handed
 }
-
-/// The end-of-run log's words on the background writer.
-pub fn writer_report(writes: usize, busy: std::time::Duration) -> String {
-    format!(
-        " ({writes} write time{}, {:.2} s of writing in the background)",
-        if writes == 1 { "" } else { "s" },
-        busy.as_secs_f64()
-    )
-}

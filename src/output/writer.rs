@@ -56,6 +56,29 @@ struct Done {
     error: Option<Error>,
 }
 
+/// What a run wrote: its ParaView collection, the write times and the
+/// writer's time. Displayed for the end-of-run log: "PVD (N write times,
+/// X s of writing in the background)".
+#[derive(Debug)]
+pub struct Written {
+    pub pvd: PathBuf,
+    pub times: usize,
+    pub busy: Duration,
+}
+
+impl std::fmt::Display for Written {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({} write time{}, {:.2} s of writing in the background)",
+            self.pvd.display(),
+            self.times,
+            if self.times == 1 { "" } else { "s" },
+            self.busy.as_secs_f64()
+        )
+    }
+}
+
 /// The background writer of a run's particles and checkpoints.
 pub struct Writer {
     queue: Option<SyncSender<Job>>,
@@ -115,11 +138,6 @@ impl Writer {
         })
     }
 
-    /// The ParaView collection the run writes.
-    pub fn pvd_path(&self) -> &Path {
-        &self.pvd
-    }
-
     /// Hands one write time over: the particles at `time`, into the time
     /// directory `name`. Waits while the writer is still busy with the write
     /// time before. An earlier write that failed is this call's error.
@@ -147,16 +165,21 @@ impl Writer {
         }
     }
 
-    /// Waits for every write time handed over; returns how many were
-    /// written and the writer's time, or the first failure.
-    pub fn finish(mut self) -> Result<(usize, Duration)> {
+    /// Waits for every write time handed over; returns what was written,
+    /// or the first failure.
+    pub fn finish(mut self) -> Result<Written> {
         if let Some(msg) = self.stopped.take() {
             return Err(Error::Runtime(msg));
         }
         self.queue = None;
+        let pvd = std::mem::take(&mut self.pvd);
         match self.join() {
             Some(Done { error: Some(e), .. }) => Err(e),
-            Some(Done { written, busy, .. }) => Ok((written, busy)),
+            Some(Done { written, busy, .. }) => Ok(Written {
+                pvd,
+                times: written,
+                busy,
+            }),
             None => Err(unexpected()),
         }
     }
@@ -246,8 +269,9 @@ mod tests {
         for (t, name) in [(0.0, "0"), (0.05, "0.05")] {
             w.submit(cloud(), state(t), t, name).unwrap();
         }
-        let (written, _) = w.finish().unwrap();
-        assert_eq!(written, 2);
+        let written = w.finish().unwrap();
+        assert_eq!(written.times, 2);
+        assert_eq!(written.pvd, dir.join("particles/cylinders.pvd"));
         for name in ["0", "0.05"] {
             let (c, s): (Cloud, EngineState) =
                 crate::output::checkpoint::read(&crate::output::checkpoint::path(&dir, name))
