@@ -11,8 +11,14 @@
 //!
 //! Throughput as the best of repeated blocks (as `step_best`), each from
 //! the same warmed-up state, with the best time of every stage per
-//! particle-step, on 1 and 2 threads; dt = 5e-5 s (the 2e-4 s fluid step of
-//! the examples in 4 sub-steps).
+//! particle-step, on 1 and 2 threads, at the particle steps the Goldschmidt
+//! case runs: 2e-4 s (the examples' fluid step, one sub-step: the case as
+//! shipped) and 4e-4 s (what `adjustTimeStep` with `subSteps auto` takes
+//! there: 7 sub-steps of coupling steps up to 2.8 ms). The step matters for
+//! the cost per particle-step: the collisions sub-cycle to their probability
+//! bound, so a longer step has more collision sub-steps in it (at 5e-5 s,
+//! the step this bench used to run, the collisions cost a third of what
+//! they cost at 4e-4 s).
 //!
 //! `cargo bench --bench dense_bed`; `CYLFLOW_BENCH_BLOCKS` blocks (default 20).
 
@@ -30,10 +36,11 @@ use std::time::{Duration, Instant};
 
 const N: usize = 24_750;
 const STEPS: usize = 10;
-const DT: f64 = 5e-5;
+/// The particle steps (s): the case's fixed one and the one `auto` takes.
+const DTS: [f64; 2] = [2e-4, 4e-4];
 const WARM_UP: usize = 200;
 
-fn scene(threads: usize) -> (rayon::ThreadPool, Engine) {
+fn scene(threads: usize, dt: f64) -> (rayon::ThreadPool, Engine) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -115,7 +122,7 @@ fn scene(threads: usize) -> (rayon::ThreadPool, Engine) {
     e.options.keep_element_forces = false;
     pool.install(|| {
         for _ in 0..WARM_UP {
-            e.step(DT).expect("warm-up step");
+            e.step(dt).expect("warm-up step");
         }
     });
     (pool, e)
@@ -130,8 +137,11 @@ fn main() {
         "dense_bed ({N} beads, Goldschmidt box): particle-steps per second, best and median of \
          blocks of {STEPS} steps"
     );
-    for threads in [1usize, 2] {
-        let (pool, mut e) = scene(threads);
+    for (threads, dt) in [1usize, 2]
+        .into_iter()
+        .flat_map(|t| DTS.into_iter().map(move |dt| (t, dt)))
+    {
+        let (pool, mut e) = scene(threads, dt);
         let warm = e.state.cloud.clone();
         let clock0 = e.state.clock;
         let steps = (N * STEPS) as f64;
@@ -144,7 +154,7 @@ fn main() {
             let t0 = Instant::now();
             pool.install(|| {
                 for _ in 0..STEPS {
-                    e.step(DT).expect("step");
+                    e.step(dt).expect("step");
                 }
             });
             totals.push(t0.elapsed().as_secs_f64());
@@ -167,7 +177,7 @@ fn main() {
         totals.sort_by(f64::total_cmp);
         let (b, m) = (totals[0], totals[totals.len() / 2]);
         println!(
-            "{threads} thread(s): best {:5.2} M/s ({:5.2} M/s per thread), median {:5.2} M/s; best \
+            "{threads} thread(s), dt {dt:.0e} s: best {:5.2} M/s ({:5.2} M/s per thread), median {:5.2} M/s; best \
              stage wall time per particle-step (ns): locate {:.1}, forces {:.1}, integrate {:.1}, \
              collide {:.1}, packing {:.1}, walls and drift {:.1}",
             steps / b / 1e6,

@@ -171,7 +171,8 @@ impl CollisionSettings {
 /// any thread count).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CollisionStats {
-    /// Pairs drawn (over all sub-steps).
+    /// Pairs of the sub-steps' pairings, floor(N/2) per cell and sub-step
+    /// (most are never drawn: see [`collide_cell`]).
     pub pairs: u64,
     /// Pairs accepted by the majorant test (before thinning by the
     /// contact approach rate).
@@ -206,15 +207,18 @@ impl CollisionStats {
     }
 }
 
-/// Particle state copied into cell order for the step (the orientation is
-/// read from the cloud when a pair needs it: most pairs are rejected by the
-/// bound, and 32 bytes less per slot made the copy in and out of cell order,
-/// most of the stage in a dense bed, shorter).
+/// Particle state copied into cell order for the step. The orientation,
+/// which only a candidate pair reads, is copied beside the slots
+/// (`CollisionStage::orient`, at the slot's place `at` in cell order) and
+/// not into them: 32 bytes less per slot to sort and shuffle, and read from
+/// cell order rather than from the cloud's particle order, where each read
+/// was a cache miss (a fifth of the stage in the dense bed at a 0.4 ms step).
 #[derive(Clone, Copy, Debug)]
 struct Slot {
     key: u64,
     idx: u32,
     class: u32,
+    at: u32,
     vel: Vec3,
     omega: Vec3,
     /// Whether an impulse changed it (only those are written back).
@@ -229,6 +233,9 @@ pub struct CollisionStage {
     shapes: Vec<BodyShape>,
     counts: Vec<u32>,
     slots: Vec<Slot>,
+    orient: Vec<Quat>,
+    /// The counting sort's second set of places (`counts` is the first).
+    places: Vec<u32>,
 }
 
 const GRID_BITS: u32 = 21;
@@ -269,6 +276,8 @@ impl CollisionStage {
             shapes: Vec::new(),
             counts: Vec::new(),
             slots: Vec::new(),
+            orient: Vec::new(),
+            places: Vec::new(),
         }
     }
 
@@ -327,7 +336,7 @@ impl CollisionStage {
         let weight = self.settings.weight;
         let pmax = self.settings.max_probability;
         let cells = self.settings.cells;
-        let q = &cloud.q;
+        let q = &self.orient;
         let stats = self
             .slots
             .par_chunk_by_mut(|a, b| a.key == b.key)
@@ -356,10 +365,10 @@ impl CollisionStage {
     /// Fill `slots` in cell order (ascending key, then particle index).
     fn sort_into_cells(&mut self, cloud: &Cloud, cell_volumes: &[f64]) -> Result<u64> {
         let n = cloud.len();
-        self.slots.clear();
-        let slot = |i: usize, key: u64| Slot {
+        let slot = |i: usize, key: u64, at: usize| Slot {
             key,
             idx: i as u32,
+            at: at as u32,
             class: cloud.class[i],
             vel: cloud.vel[i],
             omega: cloud.omega[i],
@@ -388,18 +397,44 @@ impl CollisionStage {
                 for c in 0..self.n_cells {
                     self.counts[c + 1] += self.counts[c];
                 }
-                let placeholder = slot(0, u64::MAX);
-                self.slots.resize(n - unlocated as usize, placeholder);
-                for (i, &c) in cloud.cell.iter().enumerate() {
-                    if (c as usize) < self.n_cells {
-                        let at = &mut self.counts[c as usize];
-                        self.slots[*at as usize] = slot(i, c as u64);
-                        *at += 1;
-                    }
-                }
+                // Every place is written below: a length that stays (the
+                // usual step) costs no pass over the buffers.
+                let len = n - unlocated as usize;
+                self.slots.resize(len, slot(0, u64::MAX, 0));
+                self.orient.resize(len, Quat::identity());
+                // The slots and the orientations scattered side by side (in
+                // the dense bed the sort was a fifth of the stage, serial;
+                // the two scatters on two threads made the stage about 7 %
+                // faster there).
+                self.places.clone_from(&self.counts);
+                let n_cells = self.n_cells;
+                let (slots, orient) = (&mut self.slots, &mut self.orient);
+                let (places, places2) = (&mut self.counts, &mut self.places);
+                rayon::join(
+                    || {
+                        for (i, &c) in cloud.cell.iter().enumerate() {
+                            if (c as usize) < n_cells {
+                                let at = &mut places[c as usize];
+                                slots[*at as usize] = slot(i, c as u64, *at as usize);
+                                *at += 1;
+                            }
+                        }
+                    },
+                    || {
+                        for (i, &c) in cloud.cell.iter().enumerate() {
+                            if (c as usize) < n_cells {
+                                let at = &mut places2[c as usize];
+                                orient[*at as usize] = cloud.q[i];
+                                *at += 1;
+                            }
+                        }
+                    },
+                );
                 Ok(unlocated)
             }
             CollisionCells::Grid { spacing } => {
+                self.slots.clear();
+                self.orient.clear();
                 let inv = 1.0 / spacing;
                 for i in 0..n {
                     let p = cloud.pos[i] * inv;
@@ -416,9 +451,13 @@ impl CollisionStage {
                         }
                         key |= (ic as u64) << (GRID_BITS * k as u32);
                     }
-                    self.slots.push(slot(i, key));
+                    self.slots.push(slot(i, key, 0));
                 }
                 self.slots.sort_unstable_by_key(|s| (s.key, s.idx));
+                for (at, s) in self.slots.iter_mut().enumerate() {
+                    s.at = at as u32;
+                    self.orient.push(cloud.q[s.idx as usize]);
+                }
                 Ok(0)
             }
         }
@@ -508,16 +547,31 @@ fn collide_cell(
                 spin2.sqrt()
             )));
         }
-        // Random disjoint pairs: Fisher-Yates shuffle of the cell.
-        for i in (1..n).rev() {
-            cell.swap(i, below(rng, i + 1));
-        }
         let pfac = c_n * w_over_v * dt_sub;
-        for k in 0..npair {
-            let (a, b) = cell.split_at_mut(2 * k + 1);
-            let s1 = &mut a[2 * k];
+        // The sub-step's floor(N/2) random disjoint pairs, drawn lazily.
+        // Pair k is a candidate if u_k < p_k, its own bound below, and
+        // every p_k is at most `p_any` (the bound of the sub-step, with
+        // room for rounding). The u_k do not depend on the pairing, so the
+        // pairs with u_k < p_any are a uniform random set of disjoint pairs
+        // whoever they are: only those are drawn (the next two places of a
+        // partial Fisher-Yates shuffle) and tested. The same process as
+        // shuffling the whole cell and testing every pair, at the cost of
+        // the fraction p_any <= maxProbability of it; most sub-steps of a
+        // dense cell run at that bound.
+        let p_any = rate_max * dt_sub * (1.0 + 1e-9);
+        let mut drawn = 0;
+        stats.pairs += npair as u64;
+        for _ in 0..npair {
+            let u = uniform(rng);
+            if u >= p_any {
+                continue;
+            }
+            cell.swap(drawn, drawn + below(rng, n - drawn));
+            cell.swap(drawn + 1, drawn + 1 + below(rng, n - drawn - 1));
+            let (a, b) = cell.split_at_mut(drawn + 1);
+            let s1 = &mut a[drawn];
             let s2 = &mut b[0];
-            stats.pairs += 1;
+            drawn += 2;
             let sh1 = &shapes[s1.class as usize];
             let sh2 = &shapes[s2.class as usize];
             // Majorant of the pair's contact approach speed and of its
@@ -525,16 +579,27 @@ fn collide_cell(
             // costs no rotation. On a capsule the arm is r = s a + R n
             // (|s| <= h), so rotation adds n.(w x r) = s n.(w x a) to the
             // normal approach: at most h |w_transverse| (axial spin and the
-            // radius add only tangential velocity; spheres: nothing).
-            let g_bound = (s1.vel - s2.vel).norm()
-                + s1.omega.xy().norm() * sh1.half_len
-                + s2.omega.xy().norm() * sh2.half_len;
+            // radius add only tangential velocity; spheres: nothing, and
+            // their test squared needs no root).
+            let dv = s1.vel - s2.vel;
             let area_bound = excluded_area_bound(sh1, sh2);
-            if uniform(rng) >= pfac * area_bound * g_bound {
-                continue;
-            }
-            let rot1 = q[s1.idx as usize].to_rotation_matrix().into_inner();
-            let rot2 = q[s2.idx as usize].to_rotation_matrix().into_inner();
+            let p_per_speed = pfac * area_bound;
+            let g_bound = if sh1.half_len == 0.0 && sh2.half_len == 0.0 {
+                if u * u >= p_per_speed * p_per_speed * dv.norm_squared() {
+                    continue;
+                }
+                dv.norm()
+            } else {
+                let g = dv.norm()
+                    + s1.omega.xy().norm() * sh1.half_len
+                    + s2.omega.xy().norm() * sh2.half_len;
+                if u >= p_per_speed * g {
+                    continue;
+                }
+                g
+            };
+            let rot1 = q[s1.at as usize].to_rotation_matrix().into_inner();
+            let rot2 = q[s2.at as usize].to_rotation_matrix().into_inner();
             let w1 = rot1 * s1.omega;
             let w2 = rot2 * s2.omega;
             let cap1 = Capsule {
