@@ -36,7 +36,9 @@
 //! sub-step (each particle collides at most once per sub-step, so the bound
 //! holds for every pair drawn). The bound does not depend on the random
 //! pairing, so the sub-cycling does not bias the collision rate; nothing is
-//! capped.
+//! capped. Within a sub-step only the pairs that can be candidates are
+//! drawn (a partial shuffle, [`collide_cell`]): the same process, at the
+//! fraction `maxProbability` of the shuffling in a busy cell.
 //!
 //! Random streams: each cell's stream is a xoshiro256++ seeded by a hash of
 //! (seed, cell key, step), so results do not depend on how rayon splits the
