@@ -37,7 +37,7 @@
 //! holds for every pair drawn). The bound does not depend on the random
 //! pairing, so the sub-cycling does not bias the collision rate; nothing is
 //! capped. Within a sub-step only the pairs that can be candidates are
-//! drawn (a partial shuffle, [`collide_cell`]): the same process, at the
+//! drawn (a partial shuffle, `collide_cell`): the same process, at the
 //! fraction `maxProbability` of the shuffling in a busy cell.
 //!
 //! Random streams: each cell's stream is a xoshiro256++ seeded by a hash of
@@ -174,7 +174,7 @@ impl CollisionSettings {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct CollisionStats {
     /// Pairs of the sub-steps' pairings, floor(N/2) per cell and sub-step
-    /// (most are never drawn: see [`collide_cell`]).
+    /// (most are never drawn: see `collide_cell`).
     pub pairs: u64,
     /// Pairs accepted by the majorant test (before thinning by the
     /// contact approach rate).
