@@ -30,9 +30,10 @@
 //!
 //! Automatic sub-cycling: the step is split per cell so that every pair's
 //! candidate probability stays below `maxProbability`; the sub-step is
-//! chosen from the bound `c_N W S_max g_max dt_sub / V` with `g_max = 2 max_k
-//! |v_k - <v>| + 2 max_k |w_k,t| h_max` and the largest excluded surface
-//! of the cell's shapes, computed from the velocities at the start of each
+//! chosen from the bound `c_N W S_max g_max dt_sub / V` with `g_max = a_(1)
+//! + a_(2)`, the two largest reaches `a_k = |v_k - <v>| + h_k |w_k,t|` of the
+//! cell's particles, and the largest excluded surface of the cell's
+//! shapes, computed from the velocities at the start of each
 //! sub-step (each particle collides at most once per sub-step, so the bound
 //! holds for every pair drawn). The bound does not depend on the random
 //! pairing, so the sub-cycling does not bias the collision rate; nothing is
@@ -507,22 +508,41 @@ fn collide_cell(
     let mut substeps = 0u64;
     while t_left > 0.0 {
         let mean = cell.iter().map(|s| s.vel).sum::<Vec3>() / n as f64;
-        let (mut spread2, mut spin2) = (0.0_f64, 0.0_f64);
+        // Bound of the contact approach speed of any pair: with a particle's
+        // reach a_k = |v_k - <v>| + h_k |w_k,t|, a pair (i, j) approaches at
+        // most at a_i + a_j (the pair bound below), so at most at the sum of
+        // the two largest reaches, a_1 + a_2 (i != j). Twice the largest
+        // counted the fastest particle twice: one fast bead could double
+        // its cell's sub-steps (over the Goldschmidt bed, 5 % fewer
+        // sub-steps than with twice the largest).
+        let (mut a1, mut a2) = (0.0_f64, 0.0_f64);
         for s in cell.iter() {
-            let (a, b) = ((s.vel - mean).norm_squared(), s.omega.norm_squared());
+            let dv2 = (s.vel - mean).norm_squared();
             // f64::max ignores NaN: test the values themselves.
-            if !(s.vel.norm_squared() + b).is_finite() {
+            if !(s.vel.norm_squared() + s.omega.norm_squared()).is_finite() {
                 return Err(Error::Runtime(format!(
                     "collisions: non-finite velocity {:?} or angular velocity {:?} \
                      (particle index {})",
                     s.vel, s.omega, s.idx
                 )));
             }
-            spread2 = spread2.max(a);
-            spin2 = spin2.max(s.omega.xy().norm_squared());
+            // Spheres only: the reaches' squares, in the same order, and
+            // two roots per cell instead of one per particle.
+            let a = if hmax == 0.0 {
+                dv2
+            } else {
+                dv2.sqrt() + shapes[s.class as usize].half_len * s.omega.xy().norm()
+            };
+            if a > a1 {
+                (a1, a2) = (a, a1);
+            } else if a > a2 {
+                a2 = a;
+            }
         }
-        // Bound of the contact approach speed of any pair.
-        let g_max = 2.0 * spread2.sqrt() + 2.0 * spin2.sqrt() * hmax;
+        if hmax == 0.0 {
+            (a1, a2) = (a1.sqrt(), a2.sqrt());
+        }
+        let g_max = a1 + a2;
         if !g_max.is_finite() {
             return Err(Error::Runtime(format!(
                 "collisions: velocity spread overflows (cell of particle index {})",
@@ -541,12 +561,11 @@ fn collide_cell(
             // the gas and the walls can give (a blow-up upstream).
             return Err(Error::Runtime(format!(
                 "collisions: a cell of {n} particles (particle index {}) needs more than \
-                 {MAX_SUBSTEPS} collision sub-steps in one step: velocity spread {:.3e} m/s, \
-                 transverse spin {:.3e} rad/s, far beyond the scene's; check the gas fields \
-                 and the forces that produced them, or raise collisions.maxProbability",
-                cell[0].idx,
-                spread2.sqrt(),
-                spin2.sqrt()
+                 {MAX_SUBSTEPS} collision sub-steps in one step: a particle approaches the \
+                 cell's mean motion at {a1:.3e} m/s (its speed relative to the mean plus its \
+                 transverse spin times its half-length), far beyond the scene's; check the gas \
+                 fields and the forces that produced them, or raise collisions.maxProbability",
+                cell[0].idx
             )));
         }
         let pfac = c_n * w_over_v * dt_sub;
