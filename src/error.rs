@@ -67,3 +67,60 @@ impl Error {
 }
 
 pub type Result<T> = std::result::Result<T, Error>;
+
+/// What the binary prints for a panic instead of Rust's own message
+/// (`cylflow`'s panic hook): a panic is a bug of cylflow, never a fault of
+/// the case, so the line says so, where it happened and what to send, in
+/// the voice of the other log lines. `payload` and `location` are the
+/// panic's ([`std::panic::PanicHookInfo`]).
+pub fn panic_report(
+    payload: &(dyn std::any::Any + Send),
+    location: Option<&std::panic::Location<'_>>,
+) -> String {
+    let what = payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "no message".into());
+    let at = location.map_or(String::new(), |l| {
+        format!(" at {}:{}:{}", l.file(), l.line(), l.column())
+    });
+    format!(
+        "cylflow: internal error{at}: {what}\n\
+         cylflow: this is a bug in cylflow, not a fault of the case: please report it with \
+         the case and this log (RUST_BACKTRACE=1 adds a backtrace). A coupled solver sees \
+         the engine gone and stops."
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The two payloads `panic!` makes (a literal, a formatted message)
+    /// and one of neither kind, with and without a location.
+    #[test]
+    fn a_panic_is_reported_as_an_internal_error_with_its_place() {
+        let here = std::panic::Location::caller();
+        let literal: Box<dyn std::any::Any + Send> = Box::new("index out of bounds");
+        let text = panic_report(literal.as_ref(), Some(here));
+        assert!(
+            text.starts_with(&format!(
+                "cylflow: internal error at {}:{}:{}: index out of bounds\n",
+                here.file(),
+                here.line(),
+                here.column()
+            )),
+            "{text}"
+        );
+        assert!(text.contains("not a fault of the case"), "{text}");
+        let formatted: Box<dyn std::any::Any + Send> = Box::new(format!("step {}", 7));
+        assert!(
+            panic_report(formatted.as_ref(), None).starts_with("cylflow: internal error: step 7\n")
+        );
+        let other: Box<dyn std::any::Any + Send> = Box::new(42u8);
+        assert!(
+            panic_report(other.as_ref(), None).starts_with("cylflow: internal error: no message\n")
+        );
+    }
+}

@@ -177,6 +177,18 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // A panic (a bug, never the case's fault) in the log's voice rather
+    // than Rust's; the exit code stays non-zero (101).
+    std::panic::set_hook(Box::new(|info| {
+        eprintln!(
+            "{}",
+            cylflow::error::panic_report(info.payload(), info.location())
+        );
+        let trace = std::backtrace::Backtrace::capture();
+        if trace.status() == std::backtrace::BacktraceStatus::Captured {
+            eprintln!("{trace}");
+        }
+    }));
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Run {

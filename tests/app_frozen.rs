@@ -331,7 +331,10 @@ fn bad_input_is_a_clear_error_not_a_panic() {
             "no file named: {out}"
         );
         assert!(out.contains(entry), "entry `{entry}` not named: {out}");
-        assert!(!out.contains("panicked"), "panic shown to the user: {out}");
+        assert!(
+            !out.contains("panicked") && !out.contains("internal error"),
+            "panic shown to the user: {out}"
+        );
     }
     // `check` reads the same dictionary the same way: the misspelt
     // `outflow` is no more valid there than for `run`.
@@ -365,7 +368,10 @@ fn a_closed_pipe_ends_the_report_quietly() {
     drop(child.stdout.take());
     let out = child.wait_with_output().expect("wait for cylflow");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("internal error"),
+        "{err}"
+    );
     assert_eq!(
         out.status.signal(),
         Some(libc::SIGPIPE),

@@ -760,7 +760,10 @@ fn check_reads_the_coupled_inputs() {
             "check accepted {file} {key} {value}:\n{text}"
         );
         assert!(text.contains(named), "`{named}` not named:\n{text}");
-        assert!(!text.contains("panicked"), "{text}");
+        assert!(
+            !text.contains("panicked") && !text.contains("internal error"),
+            "{text}"
+        );
     }
 }
 

@@ -676,5 +676,8 @@ fn command_line_runs_and_fails_cleanly() {
         err.starts_with("cylflow: error: post: --band 0.5:3"),
         "{err}"
     );
-    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        !err.contains("panicked") && !err.contains("internal error"),
+        "{err}"
+    );
 }
