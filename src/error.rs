@@ -72,10 +72,12 @@ pub type Result<T> = std::result::Result<T, Error>;
 /// (`cylflow`'s panic hook): a panic is a bug of cylflow, never a fault of
 /// the case, so the line says so, where it happened and what to send, in
 /// the voice of the other log lines. `payload` and `location` are the
-/// panic's ([`std::panic::PanicHookInfo`]).
+/// panic's ([`std::panic::PanicHookInfo`]), `thread` the name of the thread
+/// it happened on, if it has one (the background writer, a worker).
 pub fn panic_report(
     payload: &(dyn std::any::Any + Send),
     location: Option<&std::panic::Location<'_>>,
+    thread: Option<&str>,
 ) -> String {
     let what = payload
         .downcast_ref::<&str>()
@@ -85,11 +87,11 @@ pub fn panic_report(
     let at = location.map_or(String::new(), |l| {
         format!(" at {}:{}:{}", l.file(), l.line(), l.column())
     });
+    let on = thread.map_or(String::new(), |t| format!(" (thread {t})"));
     format!(
-        "cylflow: internal error{at}: {what}\n\
+        "cylflow: internal error{at}{on}: {what}\n\
          cylflow: this is a bug in cylflow, not a fault of the case: please report it with \
-         the case and this log (RUST_BACKTRACE=1 adds a backtrace). A coupled solver sees \
-         the engine gone and stops."
+         the case and this log (RUST_BACKTRACE=1 adds a backtrace)"
     )
 }
 
@@ -103,10 +105,10 @@ mod tests {
     fn a_panic_is_reported_as_an_internal_error_with_its_place() {
         let here = std::panic::Location::caller();
         let literal: Box<dyn std::any::Any + Send> = Box::new("index out of bounds");
-        let text = panic_report(literal.as_ref(), Some(here));
+        let text = panic_report(literal.as_ref(), Some(here), Some("main"));
         assert!(
             text.starts_with(&format!(
-                "cylflow: internal error at {}:{}:{}: index out of bounds\n",
+                "cylflow: internal error at {}:{}:{} (thread main): index out of bounds\n",
                 here.file(),
                 here.line(),
                 here.column()
@@ -116,11 +118,13 @@ mod tests {
         assert!(text.contains("not a fault of the case"), "{text}");
         let formatted: Box<dyn std::any::Any + Send> = Box::new(format!("step {}", 7));
         assert!(
-            panic_report(formatted.as_ref(), None).starts_with("cylflow: internal error: step 7\n")
+            panic_report(formatted.as_ref(), None, None)
+                .starts_with("cylflow: internal error: step 7\n")
         );
         let other: Box<dyn std::any::Any + Send> = Box::new(42u8);
         assert!(
-            panic_report(other.as_ref(), None).starts_with("cylflow: internal error: no message\n")
+            panic_report(other.as_ref(), None, None)
+                .starts_with("cylflow: internal error: no message\n")
         );
     }
 }

@@ -178,15 +178,22 @@ fn main() -> ExitCode {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
     // A panic (a bug, never the case's fault) in the log's voice rather
-    // than Rust's; the exit code stays non-zero (101).
+    // than Rust's. The exit stays non-zero: 101 for a panic that reaches
+    // main, the writer's error for one on the background writer (which
+    // `Writer` reports at the next hand-off). Written with `let _ =`: a
+    // hook that panicked on a closed stderr would abort.
     std::panic::set_hook(Box::new(|info| {
-        eprintln!(
+        use std::io::Write;
+        let thread = std::thread::current();
+        let mut err = std::io::stderr().lock();
+        let _ = writeln!(
+            err,
             "{}",
-            cylflow::error::panic_report(info.payload(), info.location())
+            cylflow::error::panic_report(info.payload(), info.location(), thread.name())
         );
         let trace = std::backtrace::Backtrace::capture();
         if trace.status() == std::backtrace::BacktraceStatus::Captured {
-            eprintln!("{trace}");
+            let _ = writeln!(err, "{trace}");
         }
     }));
     let cli = Cli::parse();

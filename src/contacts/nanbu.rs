@@ -511,10 +511,10 @@ fn collide_cell(
         // Bound of the contact approach speed of any pair: with a particle's
         // reach a_k = |v_k - <v>| + h_k |w_k,t|, a pair (i, j) approaches at
         // most at a_i + a_j (the pair bound below), so at most at the sum of
-        // the two largest reaches, a_1 + a_2 (i != j). Twice the largest
-        // counted the fastest particle twice: one fast bead could double
-        // its cell's sub-steps (over the Goldschmidt bed, 5 % fewer
-        // sub-steps than with twice the largest).
+        // the two largest reaches, a_1 + a_2 (i != j). The bound before,
+        // 2 max |v_k - <v>| + 2 h_max max |w_k,t|, counted the fastest
+        // particle twice: one fast bead could double its cell's sub-steps
+        // (over the Goldschmidt bed, 5 % fewer sub-steps than with it).
         let (mut a1, mut a2) = (0.0_f64, 0.0_f64);
         for s in cell.iter() {
             let dv2 = (s.vel - mean).norm_squared();
@@ -576,9 +576,10 @@ fn collide_cell(
         // pairs with u_k < p_any are a uniform random set of disjoint pairs
         // whoever they are: only those are drawn (the next two places of a
         // partial Fisher-Yates shuffle) and tested. The same process as
-        // shuffling the whole cell and testing every pair, at the cost of
-        // the fraction p_any <= maxProbability of it; most sub-steps of a
-        // dense cell run at that bound.
+        // shuffling the whole cell and testing every pair: one uniform per
+        // pair slot still, but the shuffle's draws and swaps and the pair
+        // tests only for the fraction p_any <= maxProbability of the
+        // slots (most sub-steps of a dense cell run at that bound).
         let p_any = rate_max * dt_sub * (1.0 + 1e-9);
         let mut drawn = 0;
         stats.pairs += npair as u64;
