@@ -223,6 +223,16 @@ impl CellSums {
         self.mass += mass;
         self.momentum += mass * v;
     }
+
+    /// Another chunk's sums of the same cell, added.
+    #[inline]
+    fn merge(&mut self, o: &CellSums) {
+        self.solid += o.solid;
+        self.mass += o.mass;
+        self.momentum += o.momentum;
+        self.hard_mass += o.hard_mass;
+        self.hard_moment += o.hard_moment;
+    }
 }
 
 /// Counters of one packing stage.
@@ -599,12 +609,7 @@ impl Packing {
             |(c, (solid, mass, mv, hard_mass, hard_moment))| {
                 let mut t = CellSums::default();
                 for k in 0..n_chunks {
-                    let s = &acc[k * n + c];
-                    t.solid += s.solid;
-                    t.mass += s.mass;
-                    t.momentum += s.momentum;
-                    t.hard_mass += s.hard_mass;
-                    t.hard_moment += s.hard_moment;
+                    t.merge(&acc[k * n + c]);
                 }
                 (*solid, *mass, *mv) = (t.solid, t.mass, t.momentum);
                 (*hard_mass, *hard_moment) = (t.hard_mass, t.hard_moment);

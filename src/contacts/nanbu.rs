@@ -410,28 +410,15 @@ impl CollisionStage {
                 // the two scatters on two threads made the stage about 7 %
                 // faster there).
                 self.places.clone_from(&self.counts);
-                let n_cells = self.n_cells;
                 let (slots, orient) = (&mut self.slots, &mut self.orient);
                 let (places, places2) = (&mut self.counts, &mut self.places);
                 rayon::join(
                     || {
-                        for (i, &c) in cloud.cell.iter().enumerate() {
-                            if (c as usize) < n_cells {
-                                let at = &mut places[c as usize];
-                                slots[*at as usize] = slot(i, c as u64, *at as usize);
-                                *at += 1;
-                            }
-                        }
+                        scatter(&cloud.cell, places, |i, c, at| {
+                            slots[at] = slot(i, c as u64, at)
+                        })
                     },
-                    || {
-                        for (i, &c) in cloud.cell.iter().enumerate() {
-                            if (c as usize) < n_cells {
-                                let at = &mut places2[c as usize];
-                                orient[*at as usize] = cloud.q[i];
-                                *at += 1;
-                            }
-                        }
-                    },
+                    || scatter(&cloud.cell, places2, |i, _, at| orient[at] = cloud.q[i]),
                 );
                 Ok(unlocated)
             }
@@ -463,6 +450,20 @@ impl CollisionStage {
                 }
                 Ok(0)
             }
+        }
+    }
+}
+
+/// The scatter of a counting sort: particle `i` of a located cell `c`
+/// (`c < places.len() - 1`) goes to the next place of its cell, `put(i, c,
+/// place)`; `places` starts at each cell's first place.
+fn scatter(cells: &[u32], places: &mut [u32], mut put: impl FnMut(usize, u32, usize)) {
+    let n_cells = places.len() - 1;
+    for (i, &c) in cells.iter().enumerate() {
+        if (c as usize) < n_cells {
+            let at = &mut places[c as usize];
+            put(i, c, *at as usize);
+            *at += 1;
         }
     }
 }
