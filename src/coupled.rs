@@ -277,8 +277,8 @@ fn write_at(
 ) -> std::result::Result<(), String> {
     let dir = name.dir().map_err(|e| {
         format!(
-            "the particle engine could not write t = {} s: {e}",
-            crate::times::display_time(engine.time())
+            "the particle engine {}",
+            crate::output::writer::write_failure(engine.time(), e)
         )
     })?;
     // The writer's errors name the time that failed (an earlier write time

@@ -433,12 +433,7 @@ pub fn write_output(engine: &mut Engine, out: &mut Writer, name: &str) -> Result
     let t0 = Instant::now();
     // A copy for the background writer (crate::output::writer): the output
     // stage's time is the copy's and the hand-off's.
-    let handed = out.submit(
-        engine.state.cloud.clone(),
-        engine.checkpoint_state(),
-        engine.time(),
-        name,
-    );
+    let handed = out.submit(engine.state.cloud.clone(), engine.checkpoint_state(), name);
     engine.report.times.output += t0.elapsed();
     handed
 }

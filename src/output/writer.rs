@@ -20,9 +20,8 @@
 //! and the run does not end, successfully or not, before everything handed
 //! over is written ([`Writer::finish`], and the drop of a writer that was
 //! not finished). A write that fails stops the run at the next hand-off
-//! that finds the writer stopped (the one after the failing write time, or
-//! the one after that) or at its end, with the time and the file that
-//! failed. What a run cannot do is finish writing when it is killed
+//! (the writer has stopped: the hand-off is refused) or at its end, with
+//! the time and the file that failed. What a run cannot do is finish writing when it is killed
 //! (SIGKILL, or a batch system's SIGTERM): then the write time under way is
 //! lost, as it was when the engine wrote in line. The time directories
 //! before it are complete; a restart goes on from the latest of them
@@ -30,7 +29,7 @@
 //! latest time has gas fields but no checkpoint).
 
 use std::path::{Path, PathBuf};
-use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::sync::mpsc::{SyncSender, sync_channel};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -39,12 +38,22 @@ use crate::error::{Error, Result};
 use crate::pipeline::EngineState;
 use crate::state::Cloud;
 
-/// One write time: the particles, the rest of the checkpoint, where.
+/// One write time: the particles, the rest of the checkpoint (its time
+/// the write time's), where.
 struct Job {
     cloud: Cloud,
     state: EngineState,
-    time: f64,
     name: String,
+}
+
+/// A write time that could not be written: the error of the writer, and of
+/// a coupled run that cannot name the time directory ("the particle engine
+/// could not write t = .. s: ...").
+pub fn write_failure(time: f64, e: impl std::fmt::Display) -> Error {
+    Error::Runtime(format!(
+        "could not write t = {} s: {e}",
+        crate::times::display_time(time)
+    ))
 }
 
 /// What the writer thread reports when it ends. Its errors read "could
@@ -83,10 +92,10 @@ impl std::fmt::Display for Written {
 pub struct Writer {
     queue: Option<SyncSender<Job>>,
     thread: Option<JoinHandle<Done>>,
-    /// Set when the thread has stopped at a failure.
-    failed: Receiver<()>,
-    /// The failure, once a hand-off has found the thread stopped.
-    stopped: Option<String>,
+    /// What the thread ended with, once joined: the write times and the
+    /// writer's time, or the failure (kept for later hand-offs and the
+    /// finish).
+    ended: Option<std::result::Result<(usize, Duration), String>>,
     pvd: PathBuf,
 }
 
@@ -98,8 +107,9 @@ impl Writer {
         let pvd = out.pvd_path();
         let case = case.to_path_buf();
         // A rendezvous: a hand-off waits until the writer takes it.
+        // Once the thread has stopped at a failure, its end of the channel
+        // is gone and the next hand-off is refused.
         let (queue, jobs) = sync_channel::<Job>(0);
-        let (fail, failed) = sync_channel::<()>(1);
         let thread = std::thread::Builder::new()
             .name("cylflow-output".into())
             .spawn(move || {
@@ -110,18 +120,15 @@ impl Writer {
                 };
                 for job in jobs {
                     let t0 = Instant::now();
-                    let r = out.write(&job.cloud, job.time, &job.name).and_then(|_| {
+                    let time = job.state.time;
+                    let r = out.write(&job.cloud, time, &job.name).and_then(|_| {
                         super::checkpoint::write(&case, &job.name, &job.cloud, &job.state)
                     });
                     done.busy += t0.elapsed();
                     match r {
                         Ok(_) => done.written += 1,
                         Err(e) => {
-                            done.error = Some(Error::Runtime(format!(
-                                "could not write t = {} s: {e}",
-                                job.name
-                            )));
-                            let _ = fail.try_send(());
+                            done.error = Some(write_failure(time, e));
                             break;
                         }
                     }
@@ -132,74 +139,59 @@ impl Writer {
         Ok(Writer {
             queue: Some(queue),
             thread: Some(thread),
-            failed,
-            stopped: None,
+            ended: None,
             pvd,
         })
     }
 
-    /// Hands one write time over: the particles at `time`, into the time
-    /// directory `name`. Waits while the writer is still busy with the write
-    /// time before. An earlier write that failed is this call's error.
-    pub fn submit(
-        &mut self,
-        cloud: Cloud,
-        state: EngineState,
-        time: f64,
-        name: &str,
-    ) -> Result<()> {
-        if self.failed.try_recv().is_ok() {
-            return Err(self.stop());
-        }
+    /// Hands one write time over: the particles at `state.time`, into the
+    /// time directory `name`. Waits while the writer is still busy with the
+    /// write time before. An earlier write that failed is this call's error.
+    pub fn submit(&mut self, cloud: Cloud, state: EngineState, name: &str) -> Result<()> {
         let job = Job {
             cloud,
             state,
-            time,
             name: name.to_string(),
         };
-        let sent = self.queue.as_ref().map(|q| q.send(job).is_ok());
-        match sent {
+        match self.queue.as_ref().map(|q| q.send(job).is_ok()) {
             Some(true) => Ok(()),
             // The thread has ended: at a failure (or it panicked).
-            _ => Err(self.stop()),
+            _ => match self.end() {
+                Err(msg) => Err(Error::Runtime(msg.clone())),
+                Ok(_) => Err(unexpected()),
+            },
         }
     }
 
     /// Waits for every write time handed over; returns what was written,
     /// or the first failure.
     pub fn finish(mut self) -> Result<Written> {
-        if let Some(msg) = self.stopped.take() {
-            return Err(Error::Runtime(msg));
-        }
-        self.queue = None;
-        let pvd = std::mem::take(&mut self.pvd);
-        match self.join() {
-            Some(Done { error: Some(e), .. }) => Err(e),
-            Some(Done { written, busy, .. }) => Ok(Written {
-                pvd,
-                times: written,
+        match self.end().clone() {
+            Ok((times, busy)) => Ok(Written {
+                pvd: std::mem::take(&mut self.pvd),
+                times,
                 busy,
             }),
-            None => Err(unexpected()),
+            Err(msg) => Err(Error::Runtime(msg)),
         }
     }
 
-    /// The writer's failure, once it has stopped (kept for [`Self::finish`]
-    /// and later hand-offs).
-    fn stop(&mut self) -> Error {
-        if self.stopped.is_none() {
-            self.queue = None;
-            let e = match self.join() {
-                Some(Done { error: Some(e), .. }) => e,
-                _ => unexpected(),
-            };
-            self.stopped = Some(e.to_string());
-        }
-        Error::Runtime(self.stopped.clone().unwrap_or_default())
-    }
-
-    fn join(&mut self) -> Option<Done> {
-        self.thread.take().and_then(|t| t.join().ok())
+    /// Closes the hand-offs and waits for the thread (once): what it ended
+    /// with.
+    fn end(&mut self) -> &std::result::Result<(usize, Duration), String> {
+        let (queue, thread) = (&mut self.queue, &mut self.thread);
+        self.ended.get_or_insert_with(|| {
+            *queue = None;
+            match thread.take().map(JoinHandle::join) {
+                Some(Ok(Done {
+                    error: None,
+                    written,
+                    busy,
+                })) => Ok((written, busy)),
+                Some(Ok(Done { error: Some(e), .. })) => Err(e.to_string()),
+                _ => Err(unexpected().to_string()),
+            }
+        })
     }
 }
 
@@ -211,8 +203,7 @@ fn unexpected() -> Error {
 impl Drop for Writer {
     /// A run that stops early still gets everything handed over written.
     fn drop(&mut self) {
-        self.queue = None;
-        let _ = self.join();
+        let _ = self.end();
     }
 }
 
@@ -267,7 +258,7 @@ mod tests {
         let dir = case("ok");
         let mut w = Writer::new(&dir).unwrap();
         for (t, name) in [(0.0, "0"), (0.05, "0.05")] {
-            w.submit(cloud(), state(t), t, name).unwrap();
+            w.submit(cloud(), state(t), name).unwrap();
         }
         let written = w.finish().unwrap();
         assert_eq!(written.times, 2);
@@ -297,12 +288,12 @@ mod tests {
         let blocked = crate::output::checkpoint::path(&dir, "0.1");
         std::fs::create_dir_all(blocked.join("in-the-way")).unwrap();
         let mut w = Writer::new(&dir).unwrap();
-        w.submit(cloud(), state(0.1), 0.1, "0.1").unwrap();
+        w.submit(cloud(), state(0.1), "0.1").unwrap();
         // The writer fails meanwhile; a later hand-off sees it (at the
         // latest once the writer has stopped: wait for that).
         let mut later = Ok(());
         for _ in 0..200 {
-            later = w.submit(cloud(), state(0.2), 0.2, "0.2");
+            later = w.submit(cloud(), state(0.2), "0.2");
             if later.is_err() {
                 break;
             }
