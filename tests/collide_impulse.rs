@@ -3,7 +3,7 @@
 
 use cylflow::contacts::geometry::{
     Capsule, axis_gap, cross_section, excluded_surface_area, mean_cross_section,
-    sample_surface_contact,
+    sample_sphere_contact, sample_surface_contact,
 };
 use cylflow::contacts::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
 use cylflow::state::{Quat, Vec3};
@@ -369,6 +369,53 @@ fn surface_samples_touch_and_reproduce_cross_section() {
             let mean_cos = cos_sum / cos_w;
             assert!((mean_cos - 2.0 / 3.0).abs() < 0.005, "{mean_cos}");
         }
+    }
+}
+
+/// Two spheres' contacts drawn from their kernel directly (what the pairing
+/// uses for sphere pairs): the normal is a unit vector, the arms are the
+/// radii along it, every contact approaches, and the normals follow the
+/// hard-sphere impact distribution, the impact parameter uniform on the
+/// disc: mu = -g^.n has mu^2 uniform on [0, 1], so <mu> = 2/3 and
+/// P(mu < 1/2) = 1/4, and the mean normal is -2/3 g^ (no transverse bias),
+/// the same as the thinned surface samples above.
+#[test]
+fn sphere_contacts_follow_the_hard_sphere_impact_distribution() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(11);
+    let (r1, r2) = (0.2, 0.3);
+    for _ in 0..4 {
+        let g = normal3(&mut rng) * 3.0;
+        let gh = g.normalize();
+        let n = 1_000_000;
+        let (mut mu_sum, mut below_half) = (0.0, 0usize);
+        let mut normal_sum = Vec3::zeros();
+        for _ in 0..n {
+            let mut u = || rng.random::<f64>();
+            let c = sample_sphere_contact(r1, r2, &g, &mut u);
+            assert!((c.normal.norm() - 1.0).abs() < 1e-12, "{}", c.normal.norm());
+            assert!((c.arm1 + c.normal * r1).norm() < 1e-15, "arm1 {:?}", c.arm1);
+            assert!((c.arm2 - c.normal * r2).norm() < 1e-15, "arm2 {:?}", c.arm2);
+            let mu = -gh.dot(&c.normal);
+            assert!(mu >= 0.0, "a receding contact: mu {mu}");
+            mu_sum += mu;
+            below_half += usize::from(mu < 0.5);
+            normal_sum += c.normal;
+        }
+        let nf = n as f64;
+        let mean_mu = mu_sum / nf;
+        let frac = below_half as f64 / nf;
+        let transverse = (normal_sum / nf + gh * mean_mu).norm();
+        println!(
+            "sphere contacts: <mu> {mean_mu:.5}, P(mu < 1/2) {frac:.5}, transverse {transverse:.2e}"
+        );
+        // Standard errors at 1e6 samples: <mu> sqrt(1/18 / n) = 2.4e-4, the
+        // fraction sqrt(0.25 * 0.75 / n) = 4.3e-4, each transverse
+        // component sqrt(<(1 - mu^2) cos^2 phi> / n) = 5e-4: the bands are 5
+        // of them (the transverse mean's length exceeds 5 sigma with
+        // probability exp(-12.5)).
+        assert!((mean_mu - 2.0 / 3.0).abs() < 1.2e-3, "<mu> {mean_mu}");
+        assert!((frac - 0.25).abs() < 2.2e-3, "P(mu < 1/2) {frac}");
+        assert!(transverse < 2.5e-3, "transverse {transverse}");
     }
 }
 

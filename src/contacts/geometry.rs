@@ -139,6 +139,36 @@ pub fn excluded_surface_area(c1: &Capsule, c2: &Capsule) -> f64 {
     8.0 * d1.cross(&d2).norm() + 4.0 * PI * rho * (c1.half_len + c2.half_len) + 4.0 * PI * rho * rho
 }
 
+/// A contact of two spheres of radii `r1` and `r2` approaching with
+/// relative velocity `g = v_1 - v_2` (non-zero), drawn from the collision
+/// kernel itself rather than by thinning: hard spheres collide at the rate
+/// `pi (r1 + r2)^2 |g|` with the impact parameter uniform over the disc of
+/// that area (Chapman & Cowling, ch. 3; Bird, Molecular Gas Dynamics, 1994,
+/// sec. 11.2), so `mu = cos(n, -g^) = sqrt(1 - b^2/rho^2)` has `mu^2`
+/// uniform in [0, 1] and the azimuth is uniform. That is the density
+/// `max(0, -g.n)` over the sphere of directions which
+/// [`sample_surface_contact`] and its thinning give: the same contacts with
+/// no rejected draws (a sphere's spin adds no normal velocity, so `g` alone
+/// decides). Its approach speed `-g.n` is `|g| mu`.
+pub fn sample_sphere_contact(
+    r1: f64,
+    r2: f64,
+    g: &Vec3,
+    mut uniform: impl FnMut() -> f64,
+) -> Contact {
+    let g_hat = g.normalize();
+    let mu = uniform().sqrt();
+    let (b1, b2) = super::impulse::tangent_basis(&g_hat);
+    let (sin_phi, cos_phi) = (2.0 * PI * uniform()).sin_cos();
+    let transverse = (1.0 - mu * mu).max(0.0).sqrt();
+    let normal = (b1 * cos_phi + b2 * sin_phi) * transverse - g_hat * mu;
+    Contact {
+        normal,
+        arm1: normal * -r1,
+        arm2: normal * r2,
+    }
+}
+
 /// Uniform point on the surface of the excluded body of a capsule pair, as
 /// a contact (relative position of body 1 = `arm2 - arm1`, outward normal).
 /// Collisions are the surface points weighted by the approach rate

@@ -24,7 +24,7 @@ pub mod walls;
 
 pub use geometry::{
     Capsule, Contact, cross_section, excluded_surface_area, mean_cross_section,
-    sample_surface_contact,
+    sample_sphere_contact, sample_surface_contact,
 };
 pub use impulse::{ContactBody, Impact, ImpactLaw, collision_matrix, resolve};
 pub use nanbu::{

@@ -18,7 +18,10 @@
 //! `int max(0, -u.n) dA` with u the contact-point velocity including
 //! rotation ([`super::geometry`]; for non-rotating bodies this is
 //! `g sigma(g^)` with the orientation-resolved cross-section, for spheres
-//! `g pi (R_1 + R_2)^2`). It is sampled by thinning: the pair is a
+//! `g pi (R_1 + R_2)^2`). Two spheres collide with probability
+//! `c_N W pi rho^2 |g| dt / V`, and their contact is drawn from the kernel
+//! itself ([`super::geometry::sample_sphere_contact`]: the impact parameter
+//! uniform on the disc). Any other pair is sampled by thinning: the pair is a
 //! candidate with probability `c_N W S_b g_b dt / V` (S_b the largest
 //! excluded surface area of the two shapes over orientations,
 //! `g_b = |g| + h_1 |w_1,t| + h_2 |w_2,t|` a bound of the normal approach
@@ -26,14 +29,19 @@
 //! the actual orientations), then a uniform point of the excluded surface is
 //! drawn and kept with probability `max(0, -u.n)/g_b`. A rotating rod thus
 //! collides through the sweep of its ends, which a centroid-velocity kernel
-//! would miss (and which would let rotational energy pile up).
+//! would miss (and which would let rotational energy pile up). Sampled by
+//! thinning too, spheres would be candidates 4 times as often as they
+//! collide (`S_b = 4 pi rho^2`, and `<max(0, cos)> = 1/4` over the sphere),
+//! and their cells would need 4 times the sub-steps below: in the
+//! Goldschmidt bed that was half the stage.
 //!
 //! Automatic sub-cycling: the step is split per cell so that every pair's
-//! candidate probability stays below `maxProbability`; the sub-step is
+//! candidate probability (for spheres, its collision probability) stays
+//! below `maxProbability`; the sub-step is
 //! chosen from the bound `c_N W S_max g_max dt_sub / V` with `g_max = a_(1)
 //! + a_(2)`, the two largest reaches `a_k = |v_k - <v>| + h_k |w_k,t|` of the
-//! cell's particles, and the largest excluded surface of the cell's
-//! shapes, computed from the velocities at the start of each
+//! cell's particles, and the largest `S_b` of the cell's
+//! shapes (`pi rho^2` in a cell of spheres), computed from the velocities at the start of each
 //! sub-step (each particle collides at most once per sub-step, so the bound
 //! holds for every pair drawn). The bound does not depend on the random
 //! pairing, so the sub-cycling does not bias the collision rate; nothing is
@@ -46,7 +54,9 @@
 //! cells among threads: the run is bitwise identical on any thread count.
 
 use super::BodyShape;
-use super::geometry::{Capsule, excluded_surface_area, sample_surface_contact};
+use super::geometry::{
+    Capsule, excluded_surface_area, sample_sphere_contact, sample_surface_contact,
+};
 use super::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
@@ -504,7 +514,7 @@ fn collide_cell(
         radius: rmax,
         ..shapes[cell[0].class as usize]
     };
-    let area_max = excluded_area_bound(&max_shape, &max_shape);
+    let area_max = candidate_area(&max_shape, &max_shape);
     let mut t_left = dt;
     let mut substeps = 0u64;
     while t_left > 0.0 {
@@ -605,13 +615,19 @@ fn collide_cell(
             // radius add only tangential velocity; spheres: nothing, and
             // their test squared needs no root).
             let dv = s1.vel - s2.vel;
-            let area_bound = excluded_area_bound(sh1, sh2);
+            let area_bound = candidate_area(sh1, sh2);
             let p_per_speed = pfac * area_bound;
-            let g_bound = if sh1.half_len == 0.0 && sh2.half_len == 0.0 {
+            let spheres = sh1.half_len == 0.0 && sh2.half_len == 0.0;
+            // Spheres: the pair collides with probability
+            // p_per_speed |g|, their exact kernel (pi rho^2 |g|), and the
+            // contact is drawn from it (no thinning, every candidate
+            // collides). Capsules: a candidate with probability
+            // p_per_speed g_bound, thinned below.
+            let g_bound = if spheres {
                 if u * u >= p_per_speed * p_per_speed * dv.norm_squared() {
                     continue;
                 }
-                dv.norm()
+                None
             } else {
                 let g = dv.norm()
                     + s1.omega.xy().norm() * sh1.half_len
@@ -619,34 +635,45 @@ fn collide_cell(
                 if u >= p_per_speed * g {
                     continue;
                 }
-                g
+                Some(g)
             };
             let rot1 = q[s1.at as usize].to_rotation_matrix().into_inner();
             let rot2 = q[s2.at as usize].to_rotation_matrix().into_inner();
+            let c = match g_bound {
+                None => sample_sphere_contact(sh1.radius, sh2.radius, &dv, || uniform(rng)),
+                Some(_) => {
+                    let cap1 = Capsule {
+                        centre: Vec3::zeros(),
+                        axis: rot1.column(2).into_owned(),
+                        half_len: sh1.half_len,
+                        radius: sh1.radius,
+                    };
+                    let cap2 = Capsule {
+                        axis: rot2.column(2).into_owned(),
+                        half_len: sh2.half_len,
+                        radius: sh2.radius,
+                        ..cap1
+                    };
+                    // Thinning by the orientation-resolved excluded surface.
+                    if uniform(rng) * area_bound >= excluded_surface_area(&cap1, &cap2) {
+                        continue;
+                    }
+                    sample_surface_contact(&cap1, &cap2, || uniform(rng))
+                }
+            };
+            stats.candidates += 1;
             let w1 = rot1 * s1.omega;
             let w2 = rot2 * s2.omega;
-            let cap1 = Capsule {
-                centre: Vec3::zeros(),
-                axis: rot1.column(2).into_owned(),
-                half_len: sh1.half_len,
-                radius: sh1.radius,
-            };
-            let cap2 = Capsule {
-                axis: rot2.column(2).into_owned(),
-                half_len: sh2.half_len,
-                radius: sh2.radius,
-                ..cap1
-            };
-            // Thinning by the orientation-resolved excluded surface.
-            if uniform(rng) * area_bound >= excluded_surface_area(&cap1, &cap2) {
-                continue;
-            }
-            stats.candidates += 1;
-            // Thinning by the contact approach rate max(0, -u.n)/g_bound.
-            let c = sample_surface_contact(&cap1, &cap2, || uniform(rng));
             let u = s1.vel + w1.cross(&c.arm1) - s2.vel - w2.cross(&c.arm2);
             let approach = -u.dot(&c.normal);
-            if approach.is_nan() || approach <= 0.0 || uniform(rng) * g_bound >= approach {
+            // Capsules: thinning by the contact approach rate
+            // max(0, -u.n)/g_bound. Spheres approach at |g| mu > 0 by
+            // construction (a spin adds no normal velocity).
+            let kept = match g_bound {
+                None => approach > 0.0,
+                Some(g) => approach > 0.0 && uniform(rng) * g < approach,
+            };
+            if !kept {
                 continue;
             }
             let pair = Pair {
@@ -666,11 +693,21 @@ fn collide_cell(
     Ok(stats)
 }
 
-/// Largest excluded surface of two shapes over orientations (crossed
-/// axes): `8 h_1 h_2 + 4 pi rho (h_1 + h_2) + 4 pi rho^2`.
-fn excluded_area_bound(a: &BodyShape, b: &BodyShape) -> f64 {
+/// The area of a pair's candidate probability per unit approach speed
+/// (`S_b` of the module doc): for two spheres their cross-section
+/// `pi rho^2`, whose kernel is sampled exactly; otherwise the largest
+/// excluded surface of the two shapes over orientations (crossed axes),
+/// `8 h_1 h_2 + 4 pi rho (h_1 + h_2) + 4 pi rho^2`, thinned by the pair's
+/// orientations and contact. It grows with each shape's h and R (from
+/// `pi rho^2` to at least `4 pi rho^2` once an h is positive), so that of
+/// the cell's largest shape bounds every pair's.
+fn candidate_area(a: &BodyShape, b: &BodyShape) -> f64 {
     let rho = a.radius + b.radius;
-    8.0 * a.half_len * b.half_len + 4.0 * PI * rho * (a.half_len + b.half_len + rho)
+    if a.half_len == 0.0 && b.half_len == 0.0 {
+        PI * rho * rho
+    } else {
+        8.0 * a.half_len * b.half_len + 4.0 * PI * rho * (a.half_len + b.half_len + rho)
+    }
 }
 
 /// Body->world rotation matrices of a pair.
