@@ -25,19 +25,49 @@
 
 use crate::lanes::{F, V3};
 
-/// Below this `x` the phi functions take their three-term series (the
-/// first omitted terms, x^3/24 and x^3/120, stay below 4.2e-11 there,
-/// while the closed forms lose digits to cancellation as x -> 0).
-const SERIES_BELOW: f64 = 1e-3;
+/// Below this `x` the phi functions take their Taylor polynomials of
+/// degree 8 ([`phi1_series`], [`phi2_series`]): the first omitted terms,
+/// `x^9/10!` and `x^9/11!`, stay below 2.8e-16 and 2.5e-17 there, the
+/// round-off of phi1 ~ 1 and phi2 ~ 1/2, while the closed form of phi2
+/// loses about `4e-16/x` to cancellation. No exponential below it: a dense
+/// bed at a 0.4 ms step has its drag's and its rotational damping's `x`
+/// about 1e-3, where the three-term series before ended (its error was
+/// 4e-11 there), and one lane of four above it sent the group to four
+/// scalar `expm1` calls (2 % of a coupled Goldschmidt run, perf).
+const SERIES_BELOW: f64 = 0.1;
 
+/// `sum_{k=0}^{8} (-x)^k / (k + 1)!`, Horner.
 #[inline(always)]
 fn phi1_series(x: f64) -> f64 {
-    1.0 - 0.5 * x + x * x * (1.0 / 6.0)
+    const C: [f64; 9] = [
+        1.0,
+        -1.0 / 2.0,
+        1.0 / 6.0,
+        -1.0 / 24.0,
+        1.0 / 120.0,
+        -1.0 / 720.0,
+        1.0 / 5040.0,
+        -1.0 / 40320.0,
+        1.0 / 362880.0,
+    ];
+    C.iter().rev().fold(0.0, |p, &c| p * x + c)
 }
 
+/// `sum_{k=0}^{8} (-x)^k / (k + 2)!`, Horner.
 #[inline(always)]
 fn phi2_series(x: f64) -> f64 {
-    0.5 - x * (1.0 / 6.0) + x * x * (1.0 / 24.0)
+    const C: [f64; 9] = [
+        1.0 / 2.0,
+        -1.0 / 6.0,
+        1.0 / 24.0,
+        -1.0 / 120.0,
+        1.0 / 720.0,
+        -1.0 / 5040.0,
+        1.0 / 40320.0,
+        -1.0 / 362880.0,
+        1.0 / 3628800.0,
+    ];
+    C.iter().rev().fold(0.0, |p, &c| p * x + c)
 }
 
 /// `(1 - e^-x)/x` for x >= 0 (series near 0).
@@ -114,4 +144,48 @@ pub fn exponential_step_lanes<const N: usize>(
     let v1 = *v + (f_a.scale(p1a) + f_p.scale(p1p)).scale(inv_mass * dt);
     let dx = v.times(dt) + (f_a.scale(p2a) + f_p.scale(p2p)).scale(inv_mass * (dt * dt));
     (dx, v1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The series to 40 terms, summed from the smallest: exact to about
+    /// an ulp for x <= 1 (the terms fall by x/(k + 2) at least).
+    fn reference(x: f64, shift: u32) -> f64 {
+        let mut terms = Vec::new();
+        let mut t = 1.0 / (1..=shift).map(f64::from).product::<f64>();
+        for k in 0..40 {
+            terms.push(t);
+            t *= -x / f64::from(k + 1 + shift);
+        }
+        terms.iter().rev().sum()
+    }
+
+    /// Below the switch the polynomials are the functions to round-off
+    /// (truncation under 2.8e-16, Horner's rounding a few ulps: 6e-16
+    /// absolute for values of 1/2 to 1); above it the closed forms agree
+    /// with the reference within their cancellation (phi2: about 4e-16/x),
+    /// and the switch is continuous to that.
+    #[test]
+    fn phi_polynomials_are_the_functions_to_round_off() {
+        for i in 0..=2000 {
+            let x = SERIES_BELOW * f64::from(i) / 2000.0 * (1.0 - 1e-12);
+            let (p1, p2) = phi12(x);
+            assert_eq!(p1, phi1(x));
+            assert!((p1 - reference(x, 1)).abs() < 6e-16, "phi1({x}): {p1}");
+            assert!((p2 - reference(x, 2)).abs() < 6e-16, "phi2({x}): {p2}");
+        }
+        for i in 0..=100 {
+            let x = SERIES_BELOW + (1.0 - SERIES_BELOW) * f64::from(i) / 100.0;
+            let (p1, p2) = phi12(x);
+            assert!((p1 - reference(x, 1)).abs() < 1e-15, "phi1({x}): {p1}");
+            assert!(
+                (p2 - reference(x, 2)).abs() < 1e-15 + 5e-16 / x,
+                "phi2({x}): {p2}"
+            );
+        }
+        let (below, above) = (phi12(SERIES_BELOW * (1.0 - 1e-15)), phi12(SERIES_BELOW));
+        assert!((below.0 - above.0).abs() < 1e-15 && (below.1 - above.1).abs() < 6e-15);
+    }
 }
