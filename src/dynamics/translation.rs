@@ -26,66 +26,71 @@
 use crate::lanes::{F, V3};
 
 /// Below this `x` the phi functions take their Taylor polynomials of
-/// degree 8 ([`phi1_series`], [`phi2_series`]): the first omitted terms,
-/// `x^9/10!` and `x^9/11!`, stay below 2.8e-16 and 2.5e-17 there, the
-/// round-off of phi1 ~ 1 and phi2 ~ 1/2, while the closed form of phi2
-/// loses about `4e-16/x` to cancellation. No exponential below it: a dense
-/// bed at a 0.4 ms step has its drag's and its rotational damping's `x`
-/// about 1e-3, where the three-term series before ended (its error was
-/// 4e-11 there), and one lane of four above it sent the group to four
-/// scalar `expm1` calls (2 % of a coupled Goldschmidt run, perf).
+/// degree 8 (`PHI1`, `PHI2`): the first omitted terms, `x^9/10!` and
+/// `x^9/11!`, stay below 2.8e-16 and 2.5e-17 there, the round-off of
+/// phi1 ~ 1 and phi2 ~ 1/2, while the closed form of phi2 loses about
+/// `4e-16/x` to cancellation. No exponential below it: a dense bed at a 0.4
+/// ms step has its drag's and its rotational damping's `x` about 1e-3,
+/// where a three-term series used to end (its error 4e-11 there), and one
+/// lane of four above that sent the group to four scalar `expm1` calls (2 %
+/// of a coupled Goldschmidt run, perf).
 const SERIES_BELOW: f64 = 0.1;
 
-/// `sum_{k=0}^{8} (-x)^k / (k + 1)!`, Horner.
+/// Below this `x` degree 4 is as exact (first omitted terms below
+/// 1.4e-18), at half the multiplications: the lanes of a bed of beads at
+/// the examples' step are mostly here.
+const SHORT_BELOW: f64 = 1e-3;
+
+/// `(-1)^k / (k + 1)!` and `(-1)^k / (k + 2)!`, k = 0..8.
+const PHI1: [f64; 9] = [
+    1.0,
+    -1.0 / 2.0,
+    1.0 / 6.0,
+    -1.0 / 24.0,
+    1.0 / 120.0,
+    -1.0 / 720.0,
+    1.0 / 5040.0,
+    -1.0 / 40320.0,
+    1.0 / 362880.0,
+];
+const PHI2: [f64; 9] = [
+    1.0 / 2.0,
+    -1.0 / 6.0,
+    1.0 / 24.0,
+    -1.0 / 120.0,
+    1.0 / 720.0,
+    -1.0 / 5040.0,
+    1.0 / 40320.0,
+    -1.0 / 362880.0,
+    1.0 / 3628800.0,
+];
+
+/// `sum_k c[k] x^k`, Horner.
 #[inline(always)]
-fn phi1_series(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        1.0,
-        -1.0 / 2.0,
-        1.0 / 6.0,
-        -1.0 / 24.0,
-        1.0 / 120.0,
-        -1.0 / 720.0,
-        1.0 / 5040.0,
-        -1.0 / 40320.0,
-        1.0 / 362880.0,
-    ];
-    C.iter().rev().fold(0.0, |p, &c| p * x + c)
+fn horner(c: &[f64], x: f64) -> f64 {
+    c.iter().rev().fold(0.0, |p, &ck| p * x + ck)
 }
 
-/// `sum_{k=0}^{8} (-x)^k / (k + 2)!`, Horner.
-#[inline(always)]
-fn phi2_series(x: f64) -> f64 {
-    const C: [f64; 9] = [
-        1.0 / 2.0,
-        -1.0 / 6.0,
-        1.0 / 24.0,
-        -1.0 / 120.0,
-        1.0 / 720.0,
-        -1.0 / 5040.0,
-        1.0 / 40320.0,
-        -1.0 / 362880.0,
-        1.0 / 3628800.0,
-    ];
-    C.iter().rev().fold(0.0, |p, &c| p * x + c)
-}
-
-/// `(1 - e^-x)/x` for x >= 0 (series near 0).
+/// `(1 - e^-x)/x` for x >= 0 (polynomials below [`SERIES_BELOW`]).
 #[inline(always)]
 pub fn phi1(x: f64) -> f64 {
-    if x < SERIES_BELOW {
-        phi1_series(x)
+    if x < SHORT_BELOW {
+        horner(&PHI1[..5], x)
+    } else if x < SERIES_BELOW {
+        horner(&PHI1, x)
     } else {
         -(-x).exp_m1() / x
     }
 }
 
 /// `(phi1(x), phi2(x))` with one exponential, `phi2(x) = (x - 1 + e^-x)/x^2`
-/// (series near 0).
+/// (polynomials below [`SERIES_BELOW`]).
 #[inline(always)]
 pub fn phi12(x: f64) -> (f64, f64) {
-    if x < SERIES_BELOW {
-        (phi1_series(x), phi2_series(x))
+    if x < SHORT_BELOW {
+        (horner(&PHI1[..5], x), horner(&PHI2[..5], x))
+    } else if x < SERIES_BELOW {
+        (horner(&PHI1, x), horner(&PHI2, x))
     } else {
         let e = (-x).exp_m1();
         let inv = 1.0 / x;
@@ -93,12 +98,12 @@ pub fn phi12(x: f64) -> (f64, f64) {
     }
 }
 
-/// [`phi1`] of every lane, bit for bit: the series branch-free side by
-/// side when every lane is in it, else lane by lane.
+/// [`phi1`] of every lane, bit for bit: the short polynomial branch-free
+/// side by side when every lane is in its range, else lane by lane.
 #[inline(always)]
 pub fn phi1_lanes<const N: usize>(x: F<N>) -> F<N> {
-    if x.all(|v| v < SERIES_BELOW) {
-        x.map(phi1_series)
+    if x.all(|v| v < SHORT_BELOW) {
+        x.map(|v| horner(&PHI1[..5], v))
     } else {
         x.map(phi1)
     }
@@ -107,8 +112,11 @@ pub fn phi1_lanes<const N: usize>(x: F<N>) -> F<N> {
 /// [`phi12`] of every lane, bit for bit (as [`phi1_lanes`]).
 #[inline(always)]
 fn phi12_lanes<const N: usize>(x: F<N>) -> (F<N>, F<N>) {
-    if x.all(|v| v < SERIES_BELOW) {
-        (x.map(phi1_series), x.map(phi2_series))
+    if x.all(|v| v < SHORT_BELOW) {
+        (
+            x.map(|v| horner(&PHI1[..5], v)),
+            x.map(|v| horner(&PHI2[..5], v)),
+        )
     } else {
         let both: [(f64, f64); N] = x.0.map(phi12);
         (F::from_fn(|k| both[k].0), F::from_fn(|k| both[k].1))
@@ -162,11 +170,12 @@ mod tests {
         terms.iter().rev().sum()
     }
 
-    /// Below the switch the polynomials are the functions to round-off
-    /// (truncation under 2.8e-16, Horner's rounding a few ulps: 6e-16
-    /// absolute for values of 1/2 to 1); above it the closed forms agree
-    /// with the reference within their cancellation (phi2: about 4e-16/x),
-    /// and the switch is continuous to that.
+    /// Below the switch the polynomials (degree 4 below 1e-3, 8 above) are
+    /// the functions to round-off (truncation under 2.8e-16, Horner's
+    /// rounding a few ulps: 6e-16 absolute for values of 1/2 to 1); above
+    /// it the closed forms agree with the reference within their
+    /// cancellation (phi2: about 4e-16/x), and both switches are
+    /// continuous to that.
     #[test]
     fn phi_polynomials_are_the_functions_to_round_off() {
         for i in 0..=2000 {
@@ -185,7 +194,9 @@ mod tests {
                 "phi2({x}): {p2}"
             );
         }
-        let (below, above) = (phi12(SERIES_BELOW * (1.0 - 1e-15)), phi12(SERIES_BELOW));
-        assert!((below.0 - above.0).abs() < 1e-15 && (below.1 - above.1).abs() < 6e-15);
+        for at in [SHORT_BELOW, SERIES_BELOW] {
+            let (below, above) = (phi12(at * (1.0 - 1e-15)), phi12(at));
+            assert!((below.0 - above.0).abs() < 1e-15 && (below.1 - above.1).abs() < 6e-15);
+        }
     }
 }
