@@ -98,28 +98,47 @@ pub fn phi12(x: f64) -> (f64, f64) {
     }
 }
 
-/// [`phi1`] of every lane, bit for bit: the short polynomial branch-free
-/// side by side when every lane is in its range, else lane by lane.
+/// Each lane's polynomial of [`phi1`] or [`phi12`] with coefficients `c`,
+/// side by side (branch-free): degree 4 if every lane is below
+/// [`SHORT_BELOW`]; else both degrees for every lane, each lane taking the
+/// one its own `x` takes (so a lane gets the bits it gets alone: the
+/// coupled bed's groups straddle 1e-3, and lane-by-lane branches there cost
+/// a quarter of the integration). None if a lane needs the closed form.
+#[inline(always)]
+fn poly_lanes<const N: usize>(x: F<N>, c: &[f64; 9]) -> Option<F<N>> {
+    if x.all(|v| v < SHORT_BELOW) {
+        Some(x.map(|v| horner(&c[..5], v)))
+    } else if x.all(|v| v < SERIES_BELOW) {
+        let (short, long) = (x.map(|v| horner(&c[..5], v)), x.map(|v| horner(c, v)));
+        Some(F::from_fn(|k| {
+            if x.0[k] < SHORT_BELOW {
+                short.0[k]
+            } else {
+                long.0[k]
+            }
+        }))
+    } else {
+        None
+    }
+}
+
+/// [`phi1`] of every lane, bit for bit: the polynomials side by side
+/// ([`poly_lanes`]) when every lane is below [`SERIES_BELOW`], else lane by
+/// lane.
 #[inline(always)]
 pub fn phi1_lanes<const N: usize>(x: F<N>) -> F<N> {
-    if x.all(|v| v < SHORT_BELOW) {
-        x.map(|v| horner(&PHI1[..5], v))
-    } else {
-        x.map(phi1)
-    }
+    poly_lanes(x, &PHI1).unwrap_or_else(|| x.map(phi1))
 }
 
 /// [`phi12`] of every lane, bit for bit (as [`phi1_lanes`]).
 #[inline(always)]
 fn phi12_lanes<const N: usize>(x: F<N>) -> (F<N>, F<N>) {
-    if x.all(|v| v < SHORT_BELOW) {
-        (
-            x.map(|v| horner(&PHI1[..5], v)),
-            x.map(|v| horner(&PHI2[..5], v)),
-        )
-    } else {
-        let both: [(f64, f64); N] = x.0.map(phi12);
-        (F::from_fn(|k| both[k].0), F::from_fn(|k| both[k].1))
+    match (poly_lanes(x, &PHI1), poly_lanes(x, &PHI2)) {
+        (Some(p1), Some(p2)) => (p1, p2),
+        _ => {
+            let both: [(f64, f64); N] = x.0.map(phi12);
+            (F::from_fn(|k| both[k].0), F::from_fn(|k| both[k].1))
+        }
     }
 }
 
@@ -168,6 +187,30 @@ mod tests {
             t *= -x / f64::from(k + 1 + shift);
         }
         terms.iter().rev().sum()
+    }
+
+    /// Four lanes side by side give each lane the bits it gets alone,
+    /// whichever ranges the lanes straddle (a particle's result must not
+    /// depend on its neighbours in a group: the groups follow the blocks,
+    /// which follow the thread count).
+    #[test]
+    fn lanes_give_each_lane_its_own_bits() {
+        let xs = [0.0, 3e-4, 9.99e-4, 1e-3, 2e-3, 0.05, 0.0999, 0.1, 0.7, 30.0];
+        for a in xs {
+            for b in xs {
+                let x = F::<4>::from_fn(|k| [a, b, 0.5 * (a + b), a * b][k]);
+                let (p1, p2) = phi12_lanes(x);
+                let q1 = phi1_lanes(x);
+                for k in 0..4 {
+                    let (s1, s2) = phi12(x.0[k]);
+                    assert_eq!(
+                        (p1.0[k].to_bits(), p2.0[k].to_bits()),
+                        (s1.to_bits(), s2.to_bits())
+                    );
+                    assert_eq!(q1.0[k].to_bits(), phi1(x.0[k]).to_bits());
+                }
+            }
+        }
     }
 
     /// Below the switch the polynomials (degree 4 below 1e-3, 8 above) are
