@@ -465,6 +465,10 @@ fn coupled_loop(
                 progress = Some(Progress::new(info.time, info.end_time, opts.progress));
                 first = false;
             }
+            // A background write that failed stops the run now, not at the
+            // next write time.
+            out.check()
+                .map_err(|e| format!("the particle engine {e}"))?;
             if write_here {
                 write_at(engine, &mut out, &info.time_name)?;
             }

@@ -47,6 +47,7 @@ pub fn run(case: &Path, opts: &RunOptions) -> Result<()> {
     engine.state.clock.anchor(0.0, start_step, run.delta_t);
     for k in 1..=n_steps {
         engine.step(run.delta_t)?;
+        out.check()?;
         if (start_step + k).is_multiple_of(write_every) {
             let name = time_name(engine.time(), 6);
             write_output(&mut engine, &mut out, &name)?;

@@ -49,14 +49,7 @@ impl ParticleOutput {
     /// rewrite the pvd. Entries at or after `time` from an earlier run (a
     /// restart from an earlier time) are dropped from the collection.
     pub fn write(&mut self, cloud: &Cloud, time: f64, time_name: &str) -> Result<PathBuf> {
-        if !time.is_finite() {
-            return Err(Error::Runtime(format!("output: time {time} is not finite")));
-        }
-        if time_name.is_empty() || time_name.contains(['/', '"', '<', '>', '&']) {
-            return Err(Error::Runtime(format!(
-                "output: time name '{time_name}' is not usable in a file name"
-            )));
-        }
+        check_time(time, time_name)?;
         let name = format!("cylinders_{time_name}.vtp");
         let path = self.dir.join(&name);
         write_vtp(&path, cloud, &format!("cylflow particles t = {time_name}"))?;
@@ -65,6 +58,22 @@ impl ParticleOutput {
         write_atomic(&self.pvd_path(), pvd_text(&self.entries).as_bytes())?;
         Ok(path)
     }
+}
+
+/// Whether [`ParticleOutput::write`] can write a time: a finite time, and
+/// a name usable in a file name and in the collection's XML (the
+/// background writer checks it before the hand-off, so that a bad name is
+/// the error of the write time it belongs to).
+pub fn check_time(time: f64, time_name: &str) -> Result<()> {
+    if !time.is_finite() {
+        return Err(Error::Runtime(format!("output: time {time} is not finite")));
+    }
+    if time_name.is_empty() || time_name.contains(['/', '"', '<', '>', '&']) {
+        return Err(Error::Runtime(format!(
+            "output: time name '{time_name}' is not usable in a file name"
+        )));
+    }
+    Ok(())
 }
 
 fn pvd_text(entries: &[(f64, String)]) -> String {

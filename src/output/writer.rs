@@ -19,9 +19,9 @@
 //! write time before, so that at most one is being written and one waits),
 //! and the run does not end, successfully or not, before everything handed
 //! over is written ([`Writer::finish`], and the drop of a writer that was
-//! not finished). A write that fails stops the run at the next hand-off
-//! (the writer has stopped: the hand-off is refused) or at its end, with
-//! the time and the file that failed. What a run cannot do is finish writing when it is killed
+//! not finished). A write that fails stops the run at the next step
+//! ([`Writer::check`]), or at the next hand-off or the end if those come
+//! first, with the time and the file that failed. What a run cannot do is finish writing when it is killed
 //! (SIGKILL, or a batch system's SIGTERM): then the write time under way is
 //! lost, as it was when the engine wrote in line. The time directories
 //! before it are complete; a restart goes on from the latest of them
@@ -148,6 +148,7 @@ impl Writer {
     /// time directory `name`. Waits while the writer is still busy with the
     /// write time before. An earlier write that failed is this call's error.
     pub fn submit(&mut self, cloud: Cloud, state: EngineState, name: &str) -> Result<()> {
+        super::pvd::check_time(state.time, name).map_err(|e| write_failure(state.time, e))?;
         let job = Job {
             cloud,
             state,
@@ -160,6 +161,21 @@ impl Writer {
                 Err(msg) => Err(Error::Runtime(msg.clone())),
                 Ok(_) => Err(unexpected()),
             },
+        }
+    }
+
+    /// The writer's failure, if it has stopped at one: the run calls this
+    /// every step, so that a write that failed stops the run at once rather
+    /// than a whole write interval later, at the next hand-off (`Ok` while
+    /// the thread runs: a load of its state, no wait).
+    pub fn check(&mut self) -> Result<()> {
+        if self.thread.as_ref().is_some_and(|t| !t.is_finished()) {
+            return Ok(());
+        }
+        match self.end() {
+            Err(msg) => Err(Error::Runtime(msg.clone())),
+            // The thread ends only at a failure until the run closes it.
+            Ok(_) => Err(unexpected()),
         }
     }
 
@@ -306,6 +322,51 @@ mod tests {
         );
         let e = w.finish().expect_err("the finish fails too").to_string();
         assert!(e.contains("t = 0.1 s"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A time the output cannot name is refused at its hand-off, as the
+    /// error of that time, and the writer goes on with the next.
+    #[test]
+    fn a_bad_time_name_is_refused_at_the_hand_off() {
+        let dir = case("name");
+        let mut w = Writer::new(&dir).unwrap();
+        let e = w
+            .submit(cloud(), state(0.1), "a/b")
+            .expect_err("a name with a slash")
+            .to_string();
+        assert!(e.contains("t = 0.1 s") && e.contains("'a/b'"), "{e}");
+        w.submit(cloud(), state(0.2), "0.2").unwrap();
+        assert_eq!(w.finish().unwrap().times, 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// The failure is known without another hand-off: `check`, which the
+    /// run calls every step, returns it once the writer has stopped, and
+    /// keeps returning it; while the writer works it is `Ok`.
+    #[test]
+    fn a_failed_write_is_seen_by_the_next_check() {
+        let dir = case("check");
+        let blocked = crate::output::checkpoint::path(&dir, "0.1");
+        std::fs::create_dir_all(blocked.join("in-the-way")).unwrap();
+        let mut w = Writer::new(&dir).unwrap();
+        assert!(w.check().is_ok(), "a writer at work is fine");
+        w.submit(cloud(), state(0.1), "0.1").unwrap();
+        let mut seen = Ok(());
+        for _ in 0..1000 {
+            seen = w.check();
+            if seen.is_err() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let e = seen.expect_err("the failure of t = 0.1 s").to_string();
+        assert!(
+            e.contains("t = 0.1 s") && e.contains("cylflow.state"),
+            "{e}"
+        );
+        let again = w.check().expect_err("still failed").to_string();
+        assert_eq!(again, e);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
