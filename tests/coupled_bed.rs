@@ -488,9 +488,13 @@ fn fluidized_bed_carries_its_buoyant_weight() {
 /// still packed; the measured branch is slightly concave (the bed loosens
 /// before it fluidizes), so Ergun's convex form a U + b U^2 would not fit
 /// it. Against Wen & Yu within 20 % (the tolerance; Wen-Yu's own
-/// scatter against measured U_mf is about 30 %). Measured 1.05; the model's
-/// own expectation, Ergun at its packed voidage (theta near theta_cp =
-/// 0.62, eps = 0.4), is 0.283 m/s, 8 % above Wen-Yu's 0.262 m/s.
+/// scatter against measured U_mf is about 30 %). Measured 1.15 (0.300 m/s;
+/// 1.16 with the engine before spheres collided through their own kernel,
+/// so the rise from the 1.05 of earlier versions came before it); the
+/// model's own expectation, Ergun at its packed voidage (theta near
+/// theta_cp = 0.62, eps = 0.4), is 0.283 m/s, 8 % above Wen-Yu's 0.262
+/// m/s, and the ramp reads a little above it because the bed loosens
+/// before it lifts (the concave branch above).
 #[test]
 fn minimum_fluidization_velocity_from_a_ramp() {
     let umf = wen_yu_umf();

@@ -34,7 +34,8 @@
 //! a direction of its normal cone) and the caller thins it with
 //! `max(0, -u.n)/g_bound`. The normal is the unit vector between the
 //! closest points of the two axis segments, the contact point lies on body
-//! 2's surface along it.
+//! 2's surface along it. Two spheres need no thinning: their contacts are
+//! drawn from the kernel itself ([`sample_sphere_contact`]).
 
 use crate::state::Vec3;
 use std::f64::consts::PI;

@@ -188,7 +188,8 @@ pub struct CollisionStats {
     /// (most are never drawn: see `collide_cell`).
     pub pairs: u64,
     /// Pairs accepted by the majorant test (before thinning by the
-    /// contact approach rate).
+    /// contact approach rate; for two spheres, which are not thinned, the
+    /// collisions themselves).
     pub candidates: u64,
     /// Collisions (impulses applied).
     pub collisions: u64,
@@ -502,7 +503,8 @@ fn collide_cell(
     }
     let npair = n / 2;
     let c_n = (n * (n - 1)) as f64 / (2 * npair) as f64;
-    // Largest excluded surface and arm of the cell's shapes.
+    // The largest half-length and radius of the cell's shapes: their
+    // candidate area bounds every pair's (`candidate_area`).
     let (mut hmax, mut rmax) = (0.0_f64, 0.0_f64);
     for s in cell.iter() {
         let sh = &shapes[s.class as usize];

@@ -27,8 +27,8 @@ use crate::lanes::{F, V3};
 
 /// Below this `x` the phi functions take their Taylor polynomials of
 /// degree 8 (`PHI1`, `PHI2`): the first omitted terms, `x^9/10!` and
-/// `x^9/11!`, stay below 2.8e-16 and 2.5e-17 there, the round-off of
-/// phi1 ~ 1 and phi2 ~ 1/2, while the closed form of phi2 loses about
+/// `x^9/11!`, stay below 2.8e-16 and 2.5e-17 there (at most about 2 ulp
+/// of phi1 ~ 1, under one of phi2 ~ 1/2), while the closed form of phi2 loses about
 /// `4e-16/x` to cancellation. No exponential below it: a dense bed at a 0.4
 /// ms step has its drag's and its rotational damping's `x` about 1e-3,
 /// where a three-term series used to end (its error 4e-11 there), and one

@@ -11,7 +11,9 @@
 //! 2.2 s overlap with the steps and, with a serial gas solver, with the
 //! time the engine waits for it, when the second core is idle. (With the
 //! gas decomposed, or `--threads` at the core count, the writer shares the
-//! cores with them for those 2.2 s.) The run took 16.6 s, the same bits.
+//! cores with them for those 2.2 s.) The run took 16.6 s, the same bits
+//! (measured when the writer came; README, Benchmarks, for what the writes
+//! still cost the steps beside them).
 //!
 //! What stays as it was: the files of one write time are complete when
 //! their names appear (temporary file and rename), the write times are
