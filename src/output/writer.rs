@@ -297,26 +297,39 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
+    /// A writer handed t = 0.1 s in a case where its checkpoint's name is
+    /// taken by a directory, so that its rename fails.
+    fn failing_writer(name: &str) -> (PathBuf, Writer) {
+        let dir = case(name);
+        let blocked = crate::output::checkpoint::path(&dir, "0.1");
+        std::fs::create_dir_all(blocked.join("in-the-way")).unwrap();
+        let mut w = Writer::new(&dir).unwrap();
+        w.submit(cloud(), state(0.1), "0.1").unwrap();
+        (dir, w)
+    }
+
+    /// `f` until it fails, for at most 10 s: the last result.
+    fn until_err(mut f: impl FnMut() -> Result<()>) -> Result<()> {
+        let mut r = Ok(());
+        for _ in 0..1000 {
+            r = f();
+            if r.is_err() {
+                break;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        r
+    }
+
     /// A write that fails (here the checkpoint's name is taken by a
     /// directory, so the rename fails) stops the run: the next hand-off
     /// and the finish say which time and which file.
     #[test]
     fn a_failed_write_is_the_error_of_the_next_hand_off_and_of_the_finish() {
-        let dir = case("fail");
-        let blocked = crate::output::checkpoint::path(&dir, "0.1");
-        std::fs::create_dir_all(blocked.join("in-the-way")).unwrap();
-        let mut w = Writer::new(&dir).unwrap();
-        w.submit(cloud(), state(0.1), "0.1").unwrap();
+        let (dir, mut w) = failing_writer("fail");
         // The writer fails meanwhile; a later hand-off sees it (at the
         // latest once the writer has stopped: wait for that).
-        let mut later = Ok(());
-        for _ in 0..200 {
-            later = w.submit(cloud(), state(0.2), "0.2");
-            if later.is_err() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        let later = until_err(|| w.submit(cloud(), state(0.2), "0.2"));
         let e = later.expect_err("the failure of t = 0.1 s").to_string();
         assert!(
             e.contains("t = 0.1 s") && e.contains("cylflow.state"),
@@ -348,20 +361,13 @@ mod tests {
     /// keeps returning it; while the writer works it is `Ok`.
     #[test]
     fn a_failed_write_is_seen_by_the_next_check() {
-        let dir = case("check");
-        let blocked = crate::output::checkpoint::path(&dir, "0.1");
-        std::fs::create_dir_all(blocked.join("in-the-way")).unwrap();
-        let mut w = Writer::new(&dir).unwrap();
+        let idle = case("check-idle");
+        let mut w = Writer::new(&idle).unwrap();
         assert!(w.check().is_ok(), "a writer at work is fine");
-        w.submit(cloud(), state(0.1), "0.1").unwrap();
-        let mut seen = Ok(());
-        for _ in 0..1000 {
-            seen = w.check();
-            if seen.is_err() {
-                break;
-            }
-            std::thread::sleep(Duration::from_millis(10));
-        }
+        assert_eq!(w.finish().unwrap().times, 0);
+        std::fs::remove_dir_all(&idle).unwrap();
+        let (dir, mut w) = failing_writer("check");
+        let seen = until_err(|| w.check());
         let e = seen.expect_err("the failure of t = 0.1 s").to_string();
         assert!(
             e.contains("t = 0.1 s") && e.contains("cylflow.state"),
