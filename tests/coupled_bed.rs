@@ -428,7 +428,7 @@ fn time_average(series: &[(f64, f64)], t0: f64, t1: f64) -> f64 {
 /// 0.6 s at 2 U_mf (Wen-Yu): the bed settles onto the plate within about
 /// 0.1 s and bubbles; the pressure drop averaged over 0.2-0.6 s (800 fluid
 /// steps, about 40 bubble periods of a 30 mm bed) equals the buoyant
-/// weight over the area within 5 % (the tolerance). Measured 0.974;
+/// weight over the area within 5 % (the tolerance). Measured 0.978;
 /// the rest is the particle pressure at the plate (the solids stress and
 /// the impacts of a bubbling bed, see the module doc), which the
 /// experimental plateau also shows as a deficit of a few per cent.

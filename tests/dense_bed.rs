@@ -13,8 +13,8 @@
 //!   times the area less the rate of change of the bed's upward momentum
 //!   (`<dp> A - (P_z(1 s) - P_z(0.4 s)) / 0.6 s`, from the checkpoints),
 //!   equals W within 5 % (the tolerance; what the walls and the
-//!   plate carry, measured 1-2 %, is the rest; measured 0.984 with the
-//!   default dense phase, 0.995 with MPPICFoam's constants). The momentum term is what
+//!   plate carry, measured 1-2 %, is the rest; measured 0.991 with the
+//!   default dense phase, 0.998 with MPPICFoam's constants). The momentum term is what
 //!   a slugging bed needs: in this 50 mm column of Geldart D beads dp swings
 //!   between 0.5 and 2 W with a period of ~0.4 s, so the plain average over
 //!   a 0.6 s window carries the phase of the slug (measured 0.95-1.11 W
