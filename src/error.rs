@@ -68,6 +68,10 @@ impl Error {
 
 pub type Result<T> = std::result::Result<T, Error>;
 
+/// The words that open a panic's report ([`panic_report`]), which no
+/// error of a case ever shows (the tests of bad input look for them).
+pub const INTERNAL_ERROR: &str = "cylflow: internal error";
+
 /// What the binary prints for a panic instead of Rust's own message
 /// (`cylflow`'s panic hook): a panic is a bug of cylflow, never a fault of
 /// the case, so the line says so, where it happened and what to send, in
@@ -89,7 +93,7 @@ pub fn panic_report(
     });
     let on = thread.map_or(String::new(), |t| format!(" (thread {t})"));
     format!(
-        "cylflow: internal error{at}{on}: {what}\n\
+        "{INTERNAL_ERROR}{at}{on}: {what}\n\
          cylflow: this is a bug in cylflow, not a fault of the case: please report it with \
          the case and this log (RUST_BACKTRACE=1 adds a backtrace)"
     )

@@ -180,7 +180,7 @@ fn main() -> ExitCode {
     // A panic (a bug, never the case's fault) in the log's voice rather
     // than Rust's. The exit stays non-zero: 101 for a panic that reaches
     // main, the writer's error for one on the background writer (which
-    // `Writer` reports at the next hand-off). Written with `let _ =`: a
+    // `Writer::check` reports at the next step). Written with `let _ =`: a
     // hook that panicked on a closed stderr would abort.
     std::panic::set_hook(Box::new(|info| {
         use std::io::Write;

@@ -332,7 +332,7 @@ fn bad_input_is_a_clear_error_not_a_panic() {
         );
         assert!(out.contains(entry), "entry `{entry}` not named: {out}");
         assert!(
-            !out.contains("panicked") && !out.contains("internal error"),
+            !common::shows_a_panic(&out),
             "panic shown to the user: {out}"
         );
     }
@@ -368,10 +368,7 @@ fn a_closed_pipe_ends_the_report_quietly() {
     drop(child.stdout.take());
     let out = child.wait_with_output().expect("wait for cylflow");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        !err.contains("panicked") && !err.contains("internal error"),
-        "{err}"
-    );
+    assert!(!common::shows_a_panic(&err), "{err}");
     assert_eq!(
         out.status.signal(),
         Some(libc::SIGPIPE),

@@ -760,10 +760,7 @@ fn check_reads_the_coupled_inputs() {
             "check accepted {file} {key} {value}:\n{text}"
         );
         assert!(text.contains(named), "`{named}` not named:\n{text}");
-        assert!(
-            !text.contains("panicked") && !text.contains("internal error"),
-            "{text}"
-        );
+        assert!(!common::shows_a_panic(&text), "{text}");
     }
 }
 

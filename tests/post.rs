@@ -6,6 +6,8 @@
 //! of a hand-made field are exact to round-off, and bad inputs give clear
 //! errors. No OpenFOAM run is needed.
 
+mod common;
+
 use cylflow::mesh::Mesh;
 use cylflow::output::ParticleOutput;
 use cylflow::post::geometry::BandSpec;
@@ -676,8 +678,5 @@ fn command_line_runs_and_fails_cleanly() {
         err.starts_with("cylflow: error: post: --band 0.5:3"),
         "{err}"
     );
-    assert!(
-        !err.contains("panicked") && !err.contains("internal error"),
-        "{err}"
-    );
+    assert!(!common::shows_a_panic(&err), "{err}");
 }

@@ -159,10 +159,7 @@ impl Writer {
         match self.queue.as_ref().map(|q| q.send(job).is_ok()) {
             Some(true) => Ok(()),
             // The thread has ended: at a failure (or it panicked).
-            _ => match self.end() {
-                Err(msg) => Err(Error::Runtime(msg.clone())),
-                Ok(_) => Err(unexpected()),
-            },
+            _ => Err(self.stopped()),
         }
     }
 
@@ -174,10 +171,15 @@ impl Writer {
         if self.thread.as_ref().is_some_and(|t| !t.is_finished()) {
             return Ok(());
         }
+        Err(self.stopped())
+    }
+
+    /// Why a thread that ended before the run closed it ended: its failure,
+    /// or (it panicked) that it stopped unexpectedly.
+    fn stopped(&mut self) -> Error {
         match self.end() {
-            Err(msg) => Err(Error::Runtime(msg.clone())),
-            // The thread ends only at a failure until the run closes it.
-            Ok(_) => Err(unexpected()),
+            Err(msg) => Error::Runtime(msg.clone()),
+            Ok(_) => unexpected(),
         }
     }
 

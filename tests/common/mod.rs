@@ -643,3 +643,10 @@ pub fn number_after(text: &str, key: &str) -> f64 {
         .parse()
         .unwrap_or_else(|_| panic!("`{key}` then {rest}"))
 }
+
+/// Whether a process's output shows a panic: Rust's own message, or the
+/// report of cylflow's panic hook (`cylflow::error::INTERNAL_ERROR`). Bad
+/// input must never show one.
+pub fn shows_a_panic(text: &str) -> bool {
+    text.contains("panicked") || text.contains(cylflow::error::INTERNAL_ERROR)
+}
