@@ -148,13 +148,10 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// FNV-1a 64: a short stable name for a saved input.
+/// A short stable name for a saved input: its XXH3-64, as the
+/// checkpoints' checksum.
 fn hash(b: &[u8]) -> String {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &x in b {
-        h = (h ^ x as u64).wrapping_mul(0x100_0000_01b3);
-    }
-    format!("{h:016x}")
+    format!("{:016x}", xxhash_rust::xxh3::xxh3_64(b))
 }
 
 fn save(corpus: &Path, target: &str, input: &[u8]) -> PathBuf {

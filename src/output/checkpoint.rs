@@ -4,7 +4,7 @@
 //!
 //! Layout (little-endian): 32-byte header
 //! `magic "CYLFCKPT" | version u32 | reserved u32 (0) | payload length u64 |
-//! FNV-1a 64 checksum of the payload u64`, then the payload
+//! XXH3-64 checksum of the payload u64`, then the payload
 //! `bincode((cloud, extra))`. A foreign file (magic), a newer format
 //! (version), a truncated file (length) or a damaged one (checksum) each
 //! gives its own [`Error::Input`] naming the file.
@@ -19,7 +19,11 @@ use crate::error::{Error, Result};
 use crate::state::Cloud;
 
 pub const MAGIC: [u8; 8] = *b"CYLFCKPT";
-pub const VERSION: u32 = 1;
+/// 2: the checksum is XXH3-64 (xxhash-rust) instead of version 1's
+/// byte-wise FNV-1a, which took about 7 ms of each checkpoint of the
+/// Goldschmidt bed's 24,750 beads (`cargo bench --bench output`: 21.2 ->
+/// 13.7 ms, best of 10). A version-1 file is refused by its version.
+pub const VERSION: u32 = 2;
 pub const HEADER_BYTES: usize = 32;
 pub const FILE_NAME: &str = "cylflow.state";
 
@@ -28,14 +32,10 @@ pub fn path(case: &Path, time_name: &str) -> PathBuf {
     case.join(time_name).join(FILE_NAME)
 }
 
-/// FNV-1a, 64 bit (Fowler, Noll, Vo): a cheap check against damaged files.
-fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+/// The payload's checksum, a check against damaged files (not against
+/// tampering).
+fn checksum(bytes: &[u8]) -> u64 {
+    xxhash_rust::xxh3::xxh3_64(bytes)
 }
 
 /// Encode a checkpoint in memory (header + payload).
@@ -47,7 +47,7 @@ pub fn encode<T: Serialize>(cloud: &Cloud, extra: &T) -> Result<Vec<u8>> {
     out.extend_from_slice(&VERSION.to_le_bytes());
     out.extend_from_slice(&0u32.to_le_bytes());
     out.extend_from_slice(&(payload.len() as u64).to_le_bytes());
-    out.extend_from_slice(&fnv1a(&payload).to_le_bytes());
+    out.extend_from_slice(&checksum(&payload).to_le_bytes());
     out.extend_from_slice(&payload);
     Ok(out)
 }
@@ -97,7 +97,7 @@ pub fn decode<T: DeserializeOwned>(file: &Path, bytes: &[u8]) -> Result<(Cloud, 
         ));
     }
     let payload = &bytes[HEADER_BYTES..];
-    if fnv1a(payload) != sum {
+    if checksum(payload) != sum {
         return Err(err(
             "checksum",
             "payload checksum mismatch (damaged file)".into(),
