@@ -16,6 +16,14 @@
 //! - `v_t dt_p / dx_min <= 0.5`: at most half of the smallest cell per step,
 //!   so that the locate walk and the wall sweep stay local.
 //!
+//! Why not the particles' present speeds, as OpenFOAM's `maxCo` reads the
+//! gas's: tried on the Goldschmidt bed, whose beads move far slower than
+//! their v_t, that took 1-4 sub-steps instead of 1-8 and ran 1.4x faster,
+//! but doubled the error of its pressure drop (dp/W 0.873 against 0.937)
+//! and let the bed pack to 0.665 against theta_cp 0.62: the packing and the
+//! collisions need shorter steps in a dense bed than its slow particles'
+//! Courant number says (README, "Settings chosen from the scene").
+//!
 //! On the run-time-against-error fronts (README, `scripts/pareto`) the
 //! sub-steps these give were as accurate as more, within each scene's
 //! scatter. `auto` re-evaluates the count at every coupling step from that
