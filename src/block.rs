@@ -15,6 +15,7 @@
 //! 1e3 cylinders (step_best bench).
 
 use crate::error::{Error, Result};
+use crate::mesh::Anchor;
 use crate::state::{Cloud, Quat, Vec3};
 
 /// Per-element drag coefficients (kg/s): the drag on the element is
@@ -93,6 +94,10 @@ pub struct Block<'a> {
     /// (collisions, packing, walls) and applied last
     /// ([`crate::dynamics::drift_block`]).
     pub drift: &'a mut [Vec3],
+    /// Per particle and per element: the ball the locate stage remembers
+    /// from its last answer ([`crate::mesh::Anchor`]).
+    pub anchor: &'a mut [Anchor],
+    pub elem_anchor: &'a mut [Anchor],
 }
 
 /// The local element range `e0..e0 + n` of a particle whose first element
@@ -121,24 +126,43 @@ pub fn layout_error(i: usize) -> Error {
 
 impl<'a> Block<'a> {
     /// The whole cloud as one block, with the force workspace's per-particle
-    /// linearisation and drift and its per-element drag coefficients. Errors
-    /// when the arrays' lengths disagree (the force stage sizes the
-    /// workspace with [`crate::physics::ForceWorkspace::prepare`]).
-    pub fn of(
-        cloud: &'a mut Cloud,
-        lin: &'a mut [Linearisation],
-        elem_beta: &'a mut [ElementBeta],
-        drift: &'a mut [Vec3],
-    ) -> Result<Self> {
+    /// linearisation, drift and locate anchors and its per-element drag
+    /// coefficients and anchors. Errors when the arrays' lengths disagree
+    /// (the force stage sizes the workspace with
+    /// [`crate::physics::ForceWorkspace::prepare`]).
+    pub fn of(parts: &'a mut BlockParts<'_>) -> Result<Self> {
+        let BlockParts {
+            cloud,
+            lin,
+            elem_beta,
+            drift,
+            anchor,
+            elem_anchor,
+        } = parts;
+        let (cloud, lin, elem_beta, drift, anchor, elem_anchor) = (
+            &mut **cloud,
+            &mut **lin,
+            &mut **elem_beta,
+            &mut **drift,
+            &mut **anchor,
+            &mut **elem_anchor,
+        );
         cloud.check_lengths()?;
         let (n, ne) = (cloud.len(), cloud.n_elements_total());
-        if lin.len() != n || elem_beta.len() != ne || drift.len() != n {
+        if lin.len() != n
+            || elem_beta.len() != ne
+            || drift.len() != n
+            || anchor.len() != n
+            || elem_anchor.len() != ne
+        {
             return Err(Error::Runtime(format!(
-                "force workspace for {} particles ({} drifts) and {} elements, the cloud has \
-                 {n} and {ne} (ForceWorkspace::prepare sizes it)",
+                "force workspace for {} particles ({} drifts, {} anchors) and {} elements ({} \
+                 anchors), the cloud has {n} and {ne} (ForceWorkspace::prepare sizes it)",
                 lin.len(),
                 drift.len(),
-                elem_beta.len()
+                anchor.len(),
+                elem_beta.len(),
+                elem_anchor.len()
             )));
         }
         let Cloud {
@@ -176,6 +200,8 @@ impl<'a> Block<'a> {
             elem_force,
             elem_beta,
             drift,
+            anchor,
+            elem_anchor,
         })
     }
 
@@ -200,6 +226,8 @@ impl<'a> Block<'a> {
             elem_force: self.elem_force,
             elem_beta: self.elem_beta,
             drift: self.drift,
+            anchor: self.anchor,
+            elem_anchor: self.elem_anchor,
         }
     }
 
@@ -246,6 +274,8 @@ impl<'a> Block<'a> {
         let (ef0, ef1) = self.elem_force.split_at_mut(e_mid);
         let (eb0, eb1) = self.elem_beta.split_at_mut(e_mid);
         let (d0, d1) = self.drift.split_at_mut(mid);
+        let (a0, a1) = self.anchor.split_at_mut(mid);
+        let (ea0, ea1) = self.elem_anchor.split_at_mut(e_mid);
         Ok((
             Block {
                 first: self.first,
@@ -266,6 +296,8 @@ impl<'a> Block<'a> {
                 elem_force: ef0,
                 elem_beta: eb0,
                 drift: d0,
+                anchor: a0,
+                elem_anchor: ea0,
             },
             Block {
                 first: self.first + mid,
@@ -286,6 +318,8 @@ impl<'a> Block<'a> {
                 elem_force: ef1,
                 elem_beta: eb1,
                 drift: d1,
+                anchor: a1,
+                elem_anchor: ea1,
             },
         ))
     }
@@ -299,19 +333,21 @@ impl<'a> Block<'a> {
 }
 
 /// The arrays a pass over blocks works on: the cloud, and the force
-/// workspace's per-particle linearisation, element drag coefficients and
-/// drifts ([`crate::physics::ForceWorkspace::split`]).
+/// workspace's per-particle linearisation, element drag coefficients,
+/// drifts and locate anchors ([`crate::physics::ForceWorkspace::split`]).
 pub struct BlockParts<'a> {
     pub cloud: &'a mut Cloud,
     pub lin: &'a mut [Linearisation],
     pub elem_beta: &'a mut [ElementBeta],
     pub drift: &'a mut [Vec3],
+    pub anchor: &'a mut [Anchor],
+    pub elem_anchor: &'a mut [Anchor],
 }
 
 impl BlockParts<'_> {
     /// The whole cloud as one block ([`Block::of`] checks the lengths).
     pub fn all(&mut self) -> Result<Block<'_>> {
-        Block::of(self.cloud, self.lin, self.elem_beta, self.drift)
+        Block::of(self)
     }
 }
 

@@ -246,6 +246,84 @@ fn inner_boxes_are_inside_their_cells() {
 /// whose every cell has one; and there the sphere holds more of the cell
 /// than the inscribed-cube inner box (the reason for the test: a cube in a
 /// sphere is 37 % of its volume).
+/// The locate stage's anchors ([`cylflow::mesh::Anchor`]): a point that
+/// stays in the ball remembered from its last answer gets its cell without
+/// a face being read, so the answers must be exactly those of the locate
+/// and of brute force, step by step. Trajectories of small steps (0.02 of
+/// the cell size, the riser's elements move about 0.04 of theirs per
+/// sub-step) on the skewed mesh, whose cells have no axis-aligned faces and
+/// so use anchors: a step stays in the ball while the point has moved less
+/// than its distance to the nearest face at the ball's centre, and at least
+/// half of the steps are answered by it (71 % here). On the engine's
+/// box mesh the cells' boxes answer instead and no anchor is written.
+#[test]
+fn anchored_locates_give_the_locate_answers() {
+    use cylflow::mesh::Anchor;
+    let mesh = skewed_mesh("locate_anchored");
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
+    let (mut steps, mut hits, mut crossed) = (0usize, 0usize, 0usize);
+    for _ in 0..200 {
+        let mut p = loop {
+            let p = random_point(&mut rng, &mesh, 0.0);
+            if mesh.locate_brute(&p).is_some() {
+                break p;
+            }
+        };
+        let mut cell = mesh.locate(&p, None).expect("start inside");
+        let mut anchor = Anchor::default();
+        let dir = Vec3::new(rng.random(), rng.random(), rng.random())
+            .add_scalar(-0.5)
+            .normalize();
+        for _ in 0..200 {
+            let h = mesh.cell_volumes()[cell as usize].cbrt();
+            let q = p + 0.02 * h * dir;
+            let before = anchor;
+            let found = mesh.locate_anchored(&q, Some(cell), &mut anchor);
+            assert_eq!(found, mesh.locate(&q, Some(cell)), "{q:?} from cell {cell}");
+            assert_eq!(found, mesh.locate_brute(&q), "{q:?} from cell {cell}");
+            steps += 1;
+            hits += usize::from(anchor == before);
+            let Some(c) = found else { break };
+            crossed += usize::from(c != cell);
+            // The ball is in the cell found, about the point.
+            assert!(anchor == before || (anchor.cell == c && anchor.at == q));
+            cell = c;
+            p = q;
+        }
+    }
+    println!("anchored: {hits} of {steps} steps in the ball, {crossed} face crossings");
+    assert!(
+        crossed > 500,
+        "too few crossings ({crossed}) to test the misses"
+    );
+    assert!(2 * hits > steps, "{hits} of {steps} steps in the ball");
+    // A slot that changed hands: another point's anchor in another cell
+    // is not taken for this one's.
+    let (a, b) = (
+        mesh.cell_centres()[0],
+        mesh.cell_centres()[mesh.n_cells() - 1],
+    );
+    let mut anchor = Anchor::default();
+    assert_eq!(mesh.locate_anchored(&a, Some(0), &mut anchor), Some(0));
+    assert_eq!(anchor.cell, 0);
+    let last = mesh.n_cells() as u32 - 1;
+    assert_eq!(
+        mesh.locate_anchored(&b, Some(last), &mut anchor),
+        Some(last)
+    );
+    // On a box mesh the cells' boxes answer and the anchor stays empty.
+    let boxes = Mesh::box_mesh([5, 4, 3], [-1.0, 0.0, 2.0], [1.0, 0.5, 2.3]).unwrap();
+    let mut anchor = Anchor::default();
+    let mut cell = None;
+    for k in 0..400 {
+        let q = Vec3::new(-0.99 + 0.00495 * k as f64, 0.26, 2.11);
+        let found = boxes.locate_anchored(&q, cell, &mut anchor);
+        assert_eq!(found, boxes.locate_brute(&q), "{q:?}");
+        cell = found;
+    }
+    assert_eq!(anchor, Anchor::default());
+}
+
 #[test]
 fn inner_spheres_are_inside_their_cells() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);

@@ -22,7 +22,10 @@
 //! margin) is in that cell without a face being read. This is exactly the
 //! walk's first step for such a point, so the answers do not change; it
 //! makes the common case (a particle still in last step's cell) cost six
-//! comparisons. The faces of each cell are stored contiguously with their
+//! comparisons. In a cell whose inner box is only part of it (faces not
+//! axis-aligned, the riser's O-grid), the locate stage remembers a ball
+//! about each point's last place instead ([`Anchor`],
+//! [`Mesh::locate_anchored`]). The faces of each cell are stored contiguously with their
 //! centre, owner-oriented area vector and the cell across ([`HalfFace`]),
 //! so the test and the walk read one record per face instead of indexing
 //! three face arrays.
@@ -141,24 +144,86 @@ pub(crate) fn inner_boxes(
 pub(crate) fn inner_spheres(
     offsets: &[u32],
     half_faces: &[HalfFace],
+    inward: &[f64],
     centres: &[Vec3],
     bbox: &[Aabb],
 ) -> Vec<f64> {
     (0..centres.len())
         .map(|c| {
-            let hf = &half_faces[offsets[c] as usize..offsets[c + 1] as usize];
-            let margin = inside_margin(&bbox[c]);
-            let nearest = hf
+            let range = offsets[c] as usize..offsets[c + 1] as usize;
+            let nearest = half_faces[range.clone()]
                 .iter()
-                .map(|h| {
-                    let d = (centres[c] - h.centre).dot(&h.area) / h.area.norm();
-                    if h.owned { -d } else { d }
-                })
+                .zip(&inward[range])
+                .map(|(h, s)| (centres[c] - h.centre).dot(&h.area) * s)
                 .fold(f64::INFINITY, f64::min);
-            let r = nearest - 3.0 * margin;
-            if r > 0.0 { r * r } else { 0.0 }
+            clear_ball_r2(nearest, ball_margin(&bbox[c]))
         })
         .collect()
+}
+
+/// Per half-face, the factor that turns `d = (p - C_f) . S_f` into the
+/// distance of `p` inside the face's plane (positive inside the cell):
+/// `-1 / |S_f|` for the owner, `1 / |S_f|` for the neighbour.
+pub(crate) fn inward_scales(half_faces: &[HalfFace]) -> Vec<f64> {
+    half_faces
+        .iter()
+        .map(|h| {
+            let s = 1.0 / h.area.norm();
+            if h.owned { -s } else { s }
+        })
+        .collect()
+}
+
+/// The three margins (those of [`inner_boxes`]) that a ball inside a cell
+/// with bounding box `b` keeps from its face planes.
+pub(crate) fn ball_margin(b: &Aabb) -> f64 {
+    3.0 * inside_margin(b)
+}
+
+/// The square of the radius about a point whose nearest face plane is
+/// `nearest` inside, within which every point passes the cell's face-plane
+/// inside test with `margin` to spare (0 when the point is not that far
+/// inside). By the triangle inequality a point nearer than that to the
+/// first is inside every face plane.
+fn clear_ball_r2(nearest: f64, margin: f64) -> f64 {
+    let r = nearest - margin;
+    if r > 0.0 { r * r } else { 0.0 }
+}
+
+/// What the locate stage remembers of a point's last answer: a ball about
+/// where the point was, inside every face plane of its cell by more than
+/// the test's margins (as the inner spheres, [`inner_spheres`]), so that the point, while it stays
+/// in the ball, is in that cell without a face being read
+/// ([`Mesh::locate_anchored`]).
+///
+/// Why: in a cell whose faces are not axis-aligned (the riser's O-grid)
+/// the inner box and sphere about its centre hold only part of the cell,
+/// and the elements outside them read their cell's faces every step, six
+/// records of 56 bytes at a random place in the mesh; the ball about the
+/// point's own last place holds it for as long as it moves less than its
+/// distance to the nearest face, and is read in particle order. A cell
+/// whose inner box is practically the whole cell (an axis-aligned
+/// hexahedron: every cell of a box mesh) keeps the box test, which needs
+/// no anchor: there the anchors cost the Goldschmidt bed's locate 5 ns per
+/// bead of reading and writing them (`cargo bench --bench dense_bed`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Anchor {
+    /// Where the point was.
+    pub at: Vec3,
+    /// The ball's squared radius (0: none).
+    pub r2: f64,
+    /// The cell the ball is in (u32::MAX: none).
+    pub cell: u32,
+}
+
+impl Default for Anchor {
+    fn default() -> Self {
+        Anchor {
+            at: Vec3::zeros(),
+            r2: 0.0,
+            cell: u32::MAX,
+        }
+    }
 }
 
 /// Uniform grid over the domain's bounding box; each bucket lists (in
@@ -310,6 +375,83 @@ impl Mesh {
             return Some(h);
         }
         self.locate_slow(p, hint)
+    }
+
+    /// [`Mesh::locate`] for a point whose last answer left `anchor`: the
+    /// hint cell when the point is still in the anchor's ball in it, else
+    /// the locate, and a new ball about the point in the cell found.
+    ///
+    /// The same answer as [`Mesh::locate`]: a point in the ball passes the
+    /// hint cell's face-plane test with margins far above its round-off, so
+    /// the walk from the hint would stop at its first step there too (the
+    /// ball counts only when its cell is the hint, so a slot that changed
+    /// hands, or a point whose hint changed, is located in full).
+    #[inline(always)]
+    pub fn locate_anchored(&self, p: &Vec3, hint: Option<u32>, anchor: &mut Anchor) -> Option<u32> {
+        if let Some(h) = hint
+            && let Some(&boxed) = self.boxed.get(h as usize)
+            && if boxed {
+                self.inner[h as usize].contains(p)
+            } else {
+                anchor.cell == h && (p - anchor.at).norm_squared() < anchor.r2
+            }
+        {
+            return Some(h);
+        }
+        self.locate_and_anchor(p, hint, anchor)
+    }
+
+    /// Outside the ball (or the box): in a cell with anchors, the hint
+    /// cell's faces once, for the inside test and the nearest plane
+    /// together (a point still in its cell, the common case, is answered
+    /// there, as the walk's first step would); else the locate, and the
+    /// ball in the cell it finds if that cell has anchors. A cell with a
+    /// box never reads or writes one.
+    #[inline(never)]
+    fn locate_and_anchor(&self, p: &Vec3, hint: Option<u32>, anchor: &mut Anchor) -> Option<u32> {
+        // Out of range counts as boxed: the locate checks the hint itself.
+        let boxed = |c: u32| self.boxed.get(c as usize).copied().unwrap_or(true);
+        if let Some(h) = hint.filter(|&h| !boxed(h)) {
+            let (inside, nearest) = self.inside_and_nearest(h, p);
+            if inside {
+                *anchor = self.anchor_at(h, p, nearest);
+                return Some(h);
+            }
+        }
+        let c = self.locate_slow(p, hint);
+        if let Some(c) = c.filter(|&c| !boxed(c)) {
+            *anchor = self.anchor_at(c, p, self.inside_and_nearest(c, p).1);
+        }
+        c
+    }
+
+    /// The face-plane inside test of cell `c` for `p` (the tie rule of
+    /// [`HalfFace::outside`]) and the distance of `p` inside its nearest
+    /// face plane.
+    #[inline(always)]
+    fn inside_and_nearest(&self, c: u32, p: &Vec3) -> (bool, f64) {
+        let range = self.cell_face_offsets[c as usize] as usize
+            ..self.cell_face_offsets[c as usize + 1] as usize;
+        let mut inside = true;
+        let mut nearest = f64::INFINITY;
+        for (h, s) in self.half_faces[range.clone()]
+            .iter()
+            .zip(&self.inward[range])
+        {
+            let d = (p - h.centre).dot(&h.area);
+            inside &= !(if h.owned { d > 0.0 } else { d <= 0.0 });
+            nearest = nearest.min(d * s);
+        }
+        (inside, nearest)
+    }
+
+    /// The anchor of `p` in cell `c`, `nearest` inside its nearest plane.
+    fn anchor_at(&self, c: u32, p: &Vec3, nearest: f64) -> Anchor {
+        Anchor {
+            at: *p,
+            r2: clear_ball_r2(nearest, self.ball_margin[c as usize]),
+            cell: c,
+        }
     }
 
     #[inline(never)]

@@ -15,8 +15,9 @@ mod locate;
 mod particles;
 mod read;
 
+pub use locate::Anchor;
 pub use locate::{Grid, LOCATE_WALK_STEPS};
-use locate::{HalfFace, inner_boxes, inner_spheres};
+use locate::{HalfFace, ball_margin, inner_boxes, inner_spheres, inward_scales};
 pub use particles::{element_positions_block, locate_block};
 
 use crate::error::{Error, Result};
@@ -185,6 +186,15 @@ pub struct Mesh {
     /// Per cell, the squared radius of a sphere about the centre certainly
     /// inside the cell: the second such test.
     inner_r2: Vec<f64>,
+    /// Per half-face, the factor from `(p - C_f) . S_f` to the distance
+    /// inside its plane (indexed like `half_faces`).
+    inward: Vec<f64>,
+    /// Per cell, the margin a ball inside it keeps from its face planes.
+    ball_margin: Vec<f64>,
+    /// Per cell, whether its inner box holds 90 % of its volume or more
+    /// (an axis-aligned hexahedron): then the box, not an anchor, answers
+    /// "still in the same cell" ([`Mesh::locate_anchored`]).
+    boxed: Vec<bool>,
 }
 
 /// Names of the files for messages while checking a mesh.
@@ -524,7 +534,23 @@ impl Mesh {
             })
             .collect();
         let inner = inner_boxes(&cell_face_offsets, &half_faces, &cell_centres, &cell_bbox);
-        let inner_r2 = inner_spheres(&cell_face_offsets, &half_faces, &cell_centres, &cell_bbox);
+        let inward = inward_scales(&half_faces);
+        let ball_margin: Vec<f64> = cell_bbox.iter().map(ball_margin).collect();
+        let boxed = inner
+            .iter()
+            .zip(&cell_volumes)
+            .map(|(b, &v)| {
+                let e = b.extent();
+                e.min() >= 0.0 && e.x * e.y * e.z >= 0.9 * v
+            })
+            .collect();
+        let inner_r2 = inner_spheres(
+            &cell_face_offsets,
+            &half_faces,
+            &inward,
+            &cell_centres,
+            &cell_bbox,
+        );
         Ok(Mesh {
             points,
             face_offsets,
@@ -547,6 +573,9 @@ impl Mesh {
             half_faces,
             inner,
             inner_r2,
+            inward,
+            ball_margin,
+            boxed,
         })
     }
 

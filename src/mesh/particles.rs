@@ -6,7 +6,9 @@
 //! the centroid's cell when the element is outside the mesh: the same
 //! answers as locating every element on its own, without a search for the
 //! element's particle. Elements move less than a cell per step and most
-//! stay in theirs, which [`Mesh::locate`] answers with its inner-box test.
+//! stay in theirs, which [`Mesh::locate_anchored`] answers with the cell's
+//! inner box (an axis-aligned cell) or with the ball it remembers about the
+//! point's last place ([`super::Anchor`], any other cell).
 
 use super::Mesh;
 use crate::block::Block;
@@ -23,7 +25,9 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
     let mut lost = 0;
     for k in 0..b.len() {
         let hint = (b.cell[k] != u32::MAX).then_some(b.cell[k]);
-        let centroid_cell = mesh.locate(&b.pos[k], hint).unwrap_or(u32::MAX);
+        let centroid_cell = mesh
+            .locate_anchored(&b.pos[k], hint, &mut b.anchor[k])
+            .unwrap_or(u32::MAX);
         b.cell[k] = centroid_cell;
         lost += usize::from(centroid_cell == u32::MAX);
         let (cl, range) = class_and_elements(classes, &b, k)?;
@@ -31,8 +35,14 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
         let ecs = &mut b.elem_cell[range.clone()];
+        let eas = &mut b.elem_anchor[range.clone()];
         let eps = &mut b.elem_pos[range];
-        for (j, (ec, ep)) in ecs.iter_mut().zip(eps.iter_mut()).enumerate() {
+        for (j, ((ec, ea), ep)) in ecs
+            .iter_mut()
+            .zip(eas.iter_mut())
+            .zip(eps.iter_mut())
+            .enumerate()
+        {
             // Through u32: one instruction to f64 (usize needs a dozen).
             *ep = x + (s0 + f64::from(j as u32) * ds) * a;
             let hint = if *ec != u32::MAX {
@@ -40,7 +50,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
             } else {
                 (centroid_cell != u32::MAX).then_some(centroid_cell)
             };
-            *ec = mesh.locate(ep, hint).unwrap_or(centroid_cell);
+            *ec = mesh.locate_anchored(ep, hint, ea).unwrap_or(centroid_cell);
         }
     }
     Ok(lost)

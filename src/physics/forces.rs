@@ -136,6 +136,8 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
             elem_force,
             elem_beta,
             drift: _,
+            anchor: _,
+            elem_anchor: _,
         } = b;
         // What the particles read, as one struct of slices indexed by the
         // block's particle k and element e (as OpenFOAM's fields): copies

@@ -272,6 +272,11 @@ pub struct ForceWorkspace {
     /// Per particle: the displacement of the coming drift (see
     /// [`crate::block::Block::drift`]).
     pub drift: Vec<Vec3>,
+    /// Per particle and per element: the locate stage's remembered balls
+    /// ([`crate::mesh::Anchor`]; kept between steps, not part of the state:
+    /// a new or moved slot starts empty and only costs a full locate).
+    pub anchor: Vec<crate::mesh::Anchor>,
+    pub elem_anchor: Vec<crate::mesh::Anchor>,
     /// Per particle class.
     pub class_constants: Vec<ClassConstants>,
     /// Leave `cloud.elem_force` and `elem_beta` as they are (the sums,
@@ -302,6 +307,8 @@ impl ForceWorkspace {
                 lin: &mut self.lin,
                 elem_beta: &mut self.elem_beta,
                 drift: &mut self.drift,
+                anchor: &mut self.anchor,
+                elem_anchor: &mut self.elem_anchor,
             },
             &self.class_constants,
         )
@@ -313,6 +320,10 @@ impl ForceWorkspace {
             .resize(cloud.n_elements_total(), ElementBeta::default());
         self.lin.resize(cloud.len(), Linearisation::default());
         self.drift.resize(cloud.len(), Vec3::zeros());
+        self.anchor
+            .resize(cloud.len(), crate::mesh::Anchor::default());
+        self.elem_anchor
+            .resize(cloud.n_elements_total(), crate::mesh::Anchor::default());
         if self.constants_of != cloud.classes {
             self.class_constants.clear();
             self.class_constants
