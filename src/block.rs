@@ -15,7 +15,6 @@
 //! 1e3 cylinders (step_best bench).
 
 use crate::error::{Error, Result};
-use crate::mesh::Anchor;
 use crate::state::{Cloud, Quat, Vec3};
 
 /// Per-element drag coefficients (kg/s): the drag on the element is
@@ -68,6 +67,42 @@ pub struct Linearisation {
     pub rot_axial: f64,
 }
 
+/// What the locate stage remembers of a point's last answer: a ball about
+/// where the point was, inside every face plane of its cell by more than
+/// the test's margins (as the cells' inner spheres), so that the point, while it stays
+/// in the ball, is in that cell without a face being read
+/// ([`crate::mesh::Mesh::locate_anchored`]).
+///
+/// Why: in a cell whose faces are not axis-aligned (the riser's O-grid)
+/// the inner box and sphere about its centre hold only part of the cell,
+/// and the elements outside them read their cell's faces every step, six
+/// records of 56 bytes at a random place in the mesh; the ball about the
+/// point's own last place holds it for as long as it moves less than its
+/// distance to the nearest face, and is read in particle order. A cell
+/// whose inner box is practically the whole cell (an axis-aligned
+/// hexahedron: every cell of a box mesh) keeps the box test, which needs
+/// no anchor: there the anchors cost the Goldschmidt bed's locate 5 ns per
+/// bead of reading and writing them (`cargo bench --bench dense_bed`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Anchor {
+    /// Where the point was.
+    pub at: Vec3,
+    /// The ball's squared radius (0: none).
+    pub r2: f64,
+    /// The cell the ball is in (u32::MAX: none).
+    pub cell: u32,
+}
+
+impl Default for Anchor {
+    fn default() -> Self {
+        Anchor {
+            at: Vec3::zeros(),
+            r2: 0.0,
+            cell: u32::MAX,
+        }
+    }
+}
+
 /// Mutable views of particles `first..first + len()` and their elements.
 pub struct Block<'a> {
     /// Cloud index of the block's first particle.
@@ -95,7 +130,7 @@ pub struct Block<'a> {
     /// ([`crate::dynamics::drift_block`]).
     pub drift: &'a mut [Vec3],
     /// Per particle and per element: the ball the locate stage remembers
-    /// from its last answer ([`crate::mesh::Anchor`]).
+    /// from its last answer ([`Anchor`]).
     pub anchor: &'a mut [Anchor],
     pub elem_anchor: &'a mut [Anchor],
 }

@@ -246,7 +246,7 @@ fn inner_boxes_are_inside_their_cells() {
 /// whose every cell has one; and there the sphere holds more of the cell
 /// than the inscribed-cube inner box (the reason for the test: a cube in a
 /// sphere is 37 % of its volume).
-/// The locate stage's anchors ([`cylflow::mesh::Anchor`]): a point that
+/// The locate stage's anchors ([`cylflow::block::Anchor`]): a point that
 /// stays in the ball remembered from its last answer gets its cell without
 /// a face being read, so the answers must be exactly those of the locate
 /// and of brute force, step by step. Trajectories of small steps (0.02 of
@@ -258,7 +258,7 @@ fn inner_boxes_are_inside_their_cells() {
 /// box mesh the cells' boxes answer instead and no anchor is written.
 #[test]
 fn anchored_locates_give_the_locate_answers() {
-    use cylflow::mesh::Anchor;
+    use cylflow::block::Anchor;
     let mesh = skewed_mesh("locate_anchored");
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(21);
     let (mut steps, mut hits, mut crossed) = (0usize, 0usize, 0usize);

@@ -31,6 +31,7 @@
 //! three face arrays.
 
 use super::{Aabb, Mesh};
+use crate::block::Anchor;
 use crate::state::Vec3;
 
 /// The distance, as a fraction of the mesh's bounding-box diagonal, within
@@ -188,42 +189,6 @@ pub(crate) fn ball_margin(b: &Aabb) -> f64 {
 fn clear_ball_r2(nearest: f64, margin: f64) -> f64 {
     let r = nearest - margin;
     if r > 0.0 { r * r } else { 0.0 }
-}
-
-/// What the locate stage remembers of a point's last answer: a ball about
-/// where the point was, inside every face plane of its cell by more than
-/// the test's margins (as the inner spheres, [`inner_spheres`]), so that the point, while it stays
-/// in the ball, is in that cell without a face being read
-/// ([`Mesh::locate_anchored`]).
-///
-/// Why: in a cell whose faces are not axis-aligned (the riser's O-grid)
-/// the inner box and sphere about its centre hold only part of the cell,
-/// and the elements outside them read their cell's faces every step, six
-/// records of 56 bytes at a random place in the mesh; the ball about the
-/// point's own last place holds it for as long as it moves less than its
-/// distance to the nearest face, and is read in particle order. A cell
-/// whose inner box is practically the whole cell (an axis-aligned
-/// hexahedron: every cell of a box mesh) keeps the box test, which needs
-/// no anchor: there the anchors cost the Goldschmidt bed's locate 5 ns per
-/// bead of reading and writing them (`cargo bench --bench dense_bed`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Anchor {
-    /// Where the point was.
-    pub at: Vec3,
-    /// The ball's squared radius (0: none).
-    pub r2: f64,
-    /// The cell the ball is in (u32::MAX: none).
-    pub cell: u32,
-}
-
-impl Default for Anchor {
-    fn default() -> Self {
-        Anchor {
-            at: Vec3::zeros(),
-            r2: 0.0,
-            cell: u32::MAX,
-        }
-    }
 }
 
 /// Uniform grid over the domain's bounding box; each bucket lists (in

@@ -15,7 +15,6 @@ mod locate;
 mod particles;
 mod read;
 
-pub use locate::Anchor;
 pub use locate::{Grid, LOCATE_WALK_STEPS};
 use locate::{HalfFace, ball_margin, inner_boxes, inner_spheres, inward_scales};
 pub use particles::{element_positions_block, locate_block};

@@ -8,7 +8,7 @@
 //! element's particle. Elements move less than a cell per step and most
 //! stay in theirs, which [`Mesh::locate_anchored`] answers with the cell's
 //! inner box (an axis-aligned cell) or with the ball it remembers about the
-//! point's last place ([`super::Anchor`], any other cell).
+//! point's last place ([`crate::block::Anchor`], any other cell).
 
 use super::Mesh;
 use crate::block::Block;

@@ -273,10 +273,10 @@ pub struct ForceWorkspace {
     /// [`crate::block::Block::drift`]).
     pub drift: Vec<Vec3>,
     /// Per particle and per element: the locate stage's remembered balls
-    /// ([`crate::mesh::Anchor`]; kept between steps, not part of the state:
+    /// ([`crate::block::Anchor`]; kept between steps, not part of the state:
     /// a new or moved slot starts empty and only costs a full locate).
-    pub anchor: Vec<crate::mesh::Anchor>,
-    pub elem_anchor: Vec<crate::mesh::Anchor>,
+    pub anchor: Vec<crate::block::Anchor>,
+    pub elem_anchor: Vec<crate::block::Anchor>,
     /// Per particle class.
     pub class_constants: Vec<ClassConstants>,
     /// Leave `cloud.elem_force` and `elem_beta` as they are (the sums,
@@ -321,9 +321,9 @@ impl ForceWorkspace {
         self.lin.resize(cloud.len(), Linearisation::default());
         self.drift.resize(cloud.len(), Vec3::zeros());
         self.anchor
-            .resize(cloud.len(), crate::mesh::Anchor::default());
+            .resize(cloud.len(), crate::block::Anchor::default());
         self.elem_anchor
-            .resize(cloud.n_elements_total(), crate::mesh::Anchor::default());
+            .resize(cloud.n_elements_total(), crate::block::Anchor::default());
         if self.constants_of != cloud.classes {
             self.class_constants.clear();
             self.class_constants
