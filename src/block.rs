@@ -69,12 +69,19 @@ pub struct Linearisation {
 
 /// What the locate stage remembers of a point's last answer: a ball about
 /// where the point was, inside every face plane of its cell by more than
-/// the test's margins (as the cells' inner spheres), so that the point, while it stays
-/// in the ball, is in that cell without a face being read
+/// the test's margins (as the cells' inner spheres), so that the point,
+/// while it stays in the ball, is in that cell without a face being read
 /// ([`crate::mesh::Mesh::locate_anchored`]).
 ///
-/// Why: in a cell whose faces are not axis-aligned (the riser's O-grid)
-/// the inner box and sphere about its centre hold only part of the cell,
+/// A ball is a property of the cell's geometry, not of the particle: any
+/// point in it is in that cell, so a slot that passes to another particle
+/// may keep it. It holds only for the mesh that wrote it (a run's mesh
+/// does not change; the fields are the crate's, so an anchor comes only
+/// from a locate or is empty).
+///
+/// Why: in a cell whose side faces are not axis-aligned (the riser's O-grid
+/// outside its core block) the inner box and sphere about its centre hold
+/// only part of the cell,
 /// and the elements outside them read their cell's faces every step, six
 /// records of 56 bytes at a random place in the mesh; the ball about the
 /// point's own last place holds it for as long as it moves less than its
@@ -86,11 +93,26 @@ pub struct Linearisation {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Anchor {
     /// Where the point was.
-    pub at: Vec3,
+    pub(crate) at: Vec3,
     /// The ball's squared radius (0: none).
-    pub r2: f64,
+    pub(crate) r2: f64,
     /// The cell the ball is in (u32::MAX: none).
-    pub cell: u32,
+    pub(crate) cell: u32,
+}
+
+impl Anchor {
+    /// The ball's centre: where the point was at its last locate.
+    pub fn at(&self) -> Vec3 {
+        self.at
+    }
+    /// The ball's radius (0: none).
+    pub fn radius(&self) -> f64 {
+        self.r2.sqrt()
+    }
+    /// The cell the ball is in (u32::MAX: none).
+    pub fn cell(&self) -> u32 {
+        self.cell
+    }
 }
 
 impl Default for Anchor {

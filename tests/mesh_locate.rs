@@ -240,22 +240,30 @@ fn inner_boxes_are_inside_their_cells() {
     }
 }
 
-/// The inner spheres (the second "same cell" test of Mesh::locate): every
-/// point within a cell's inner radius of its centre passes the cell's
-/// face-plane test and brute force finds that cell, on the skewed mesh,
-/// whose every cell has one; and there the sphere holds more of the cell
-/// than the inscribed-cube inner box (the reason for the test: a cube in a
-/// sphere is 37 % of its volume).
 /// The locate stage's anchors ([`cylflow::block::Anchor`]): a point that
 /// stays in the ball remembered from its last answer gets its cell without
 /// a face being read, so the answers must be exactly those of the locate
-/// and of brute force, step by step. Trajectories of small steps (0.02 of
-/// the cell size, the riser's elements move about 0.04 of theirs per
-/// sub-step) on the skewed mesh, whose cells have no axis-aligned faces and
-/// so use anchors: a step stays in the ball while the point has moved less
-/// than its distance to the nearest face at the ball's centre, and at least
-/// half of the steps are answered by it (71 % here). On the engine's
-/// box mesh the cells' boxes answer instead and no anchor is written.
+/// and of brute force, step by step, on the skewed mesh, whose cells' side
+/// faces are not axis-aligned (their inner boxes are small, so they use
+/// anchors, as the riser's O-grid cells outside its core block do).
+/// - Trajectories of small steps (0.02 of the cell size; the riser's
+///   elements move about 0.04 of theirs per sub-step): 200 of 200 steps
+///   each travel about 4 cells, so some 800 face crossings are expected
+///   and at least 500 make sure the path that reads the faces is taken;
+///   a step stays in the ball while the point has moved less than its
+///   distance to the nearest face at the ball's centre, so with steps of
+///   0.02 cells most steps should be answered by it: at least half (71 %
+///   with this seed).
+/// - Points at the ball's surface (1 - 1e-12 of its radius, the sphere
+///   test's margin): still the ball's cell.
+/// - An anchor of another cell is not taken for this point's: the point
+///   at the centre of cell 0, anchored there, asked with a neighbour of 0
+///   as its hint, is in cell 0 (were the ball taken, the hint would be the
+///   answer).
+/// - Positions that are not finite, hints out of range and no hint: the
+///   locate's answers.
+/// - On the engine's box mesh the cells' boxes answer and no anchor is
+///   written.
 #[test]
 fn anchored_locates_give_the_locate_answers() {
     use cylflow::block::Anchor;
@@ -281,36 +289,79 @@ fn anchored_locates_give_the_locate_answers() {
             let found = mesh.locate_anchored(&q, Some(cell), &mut anchor);
             assert_eq!(found, mesh.locate(&q, Some(cell)), "{q:?} from cell {cell}");
             assert_eq!(found, mesh.locate_brute(&q), "{q:?} from cell {cell}");
-            steps += 1;
-            hits += usize::from(anchor == before);
             let Some(c) = found else { break };
+            steps += 1;
+            if anchor == before {
+                // Answered by the ball: its cell, the hint.
+                assert_eq!((c, anchor.cell()), (cell, cell));
+                hits += 1;
+            } else {
+                // A new ball about the point, in the cell found.
+                assert_eq!((anchor.cell(), anchor.at()), (c, q));
+            }
             crossed += usize::from(c != cell);
-            // The ball is in the cell found, about the point.
-            assert!(anchor == before || (anchor.cell == c && anchor.at == q));
             cell = c;
             p = q;
         }
     }
     println!("anchored: {hits} of {steps} steps in the ball, {crossed} face crossings");
     assert!(
-        crossed > 500,
+        crossed >= 500,
         "too few crossings ({crossed}) to test the misses"
     );
     assert!(2 * hits > steps, "{hits} of {steps} steps in the ball");
-    // A slot that changed hands: another point's anchor in another cell
-    // is not taken for this one's.
-    let (a, b) = (
-        mesh.cell_centres()[0],
-        mesh.cell_centres()[mesh.n_cells() - 1],
-    );
+    // The ball's surface, in every direction.
+    for c in (0..mesh.n_cells() as u32).step_by(7) {
+        let centre = mesh.cell_centres()[c as usize];
+        let mut anchor = Anchor::default();
+        assert_eq!(mesh.locate_anchored(&centre, Some(c), &mut anchor), Some(c));
+        let r = anchor.radius();
+        assert!(r > 0.0, "cell {c}: no ball about its centre");
+        for _ in 0..20 {
+            let d = Vec3::new(rng.random(), rng.random(), rng.random()).add_scalar(-0.5);
+            let q = centre + d.normalize() * (r * (1.0 - 1e-12));
+            let before = anchor;
+            assert_eq!(mesh.locate_anchored(&q, Some(c), &mut anchor), Some(c));
+            assert_eq!(anchor, before, "cell {c}: {q:?} is in the ball");
+            assert_eq!(mesh.locate_brute(&q), Some(c));
+        }
+    }
+    // Another cell's anchor is not taken.
+    let a = mesh.cell_centres()[0];
+    let neighbour = (1..mesh.n_cells() as u32)
+        .find(|&c| {
+            mesh.cell_faces(0).iter().any(|&f| {
+                let (o, n) = (
+                    mesh.owner()[f as usize],
+                    mesh.neighbour().get(f as usize).copied(),
+                );
+                (o == 0 && n == Some(c)) || (o == c && n == Some(0))
+            })
+        })
+        .expect("cell 0 has a neighbour");
     let mut anchor = Anchor::default();
     assert_eq!(mesh.locate_anchored(&a, Some(0), &mut anchor), Some(0));
-    assert_eq!(anchor.cell, 0);
-    let last = mesh.n_cells() as u32 - 1;
+    assert_eq!(anchor.cell(), 0);
     assert_eq!(
-        mesh.locate_anchored(&b, Some(last), &mut anchor),
-        Some(last)
+        mesh.locate_anchored(&a, Some(neighbour), &mut anchor),
+        Some(0)
     );
+    // Not finite, out of range, no hint.
+    let inside = mesh.cell_centres()[5];
+    for (p, hint) in [
+        (Vec3::new(f64::NAN, 0.5, 0.5), Some(0)),
+        (Vec3::new(f64::INFINITY, 0.5, 0.5), Some(0)),
+        (inside, Some(mesh.n_cells() as u32)),
+        (inside, Some(u32::MAX)),
+        (inside, None),
+    ] {
+        let mut anchor = Anchor::default();
+        assert_eq!(
+            mesh.locate_anchored(&p, hint, &mut anchor),
+            mesh.locate(&p, hint),
+            "{p:?} from {hint:?}"
+        );
+    }
     // On a box mesh the cells' boxes answer and the anchor stays empty.
     let boxes = Mesh::box_mesh([5, 4, 3], [-1.0, 0.0, 2.0], [1.0, 0.5, 2.3]).unwrap();
     let mut anchor = Anchor::default();
@@ -324,6 +375,12 @@ fn anchored_locates_give_the_locate_answers() {
     assert_eq!(anchor, Anchor::default());
 }
 
+/// The inner spheres (the second "same cell" test of Mesh::locate): every
+/// point within a cell's inner radius of its centre passes the cell's
+/// face-plane test and brute force finds that cell, on the skewed mesh,
+/// whose every cell has one; and there the sphere holds more of the cell
+/// than the inscribed-cube inner box (the reason for the test: a cube in a
+/// sphere is 37 % of its volume).
 #[test]
 fn inner_spheres_are_inside_their_cells() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(12);

@@ -148,8 +148,9 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-/// A short stable name for a saved input: its XXH3-64, as the
-/// checkpoints' checksum.
+/// A short name for a saved input, the same on every run: its XXH3-64, as
+/// the checkpoints' checksum (the corpus's older files carry FNV-1a
+/// names; their contents are what counts).
 fn hash(b: &[u8]) -> String {
     format!("{:016x}", xxhash_rust::xxh3::xxh3_64(b))
 }

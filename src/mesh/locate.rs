@@ -22,8 +22,9 @@
 //! margin) is in that cell without a face being read. This is exactly the
 //! walk's first step for such a point, so the answers do not change; it
 //! makes the common case (a particle still in last step's cell) cost six
-//! comparisons. In a cell whose inner box is only part of it (faces not
-//! axis-aligned, the riser's O-grid), the locate stage remembers a ball
+//! comparisons. In a cell whose inner box is only part of it (side faces
+//! not axis-aligned, the riser's O-grid outside its core block), the
+//! locate stage remembers a ball
 //! about each point's last place instead ([`Anchor`],
 //! [`Mesh::locate_anchored`]). The faces of each cell are stored contiguously with their
 //! centre, owner-oriented area vector and the cell across ([`HalfFace`]),
@@ -348,9 +349,13 @@ impl Mesh {
     ///
     /// The same answer as [`Mesh::locate`]: a point in the ball passes the
     /// hint cell's face-plane test with margins far above its round-off, so
-    /// the walk from the hint would stop at its first step there too (the
-    /// ball counts only when its cell is the hint, so a slot that changed
-    /// hands, or a point whose hint changed, is located in full).
+    /// the walk from the hint would stop at its first step there too. The
+    /// ball counts only when its cell is the hint: the walk's first step is
+    /// the hint's test, so a ball of another cell (a point whose hint
+    /// changed) could answer differently on a mesh whose cells overlap. A
+    /// ball left by another point in the same cell is as good as the
+    /// point's own: it is the cell's. `anchor` must come from a locate on
+    /// this mesh (or be empty).
     #[inline(always)]
     pub fn locate_anchored(&self, p: &Vec3, hint: Option<u32>, anchor: &mut Anchor) -> Option<u32> {
         if let Some(h) = hint

@@ -5,9 +5,10 @@
 //! Layout (little-endian): 32-byte header
 //! `magic "CYLFCKPT" | version u32 | reserved u32 (0) | payload length u64 |
 //! XXH3-64 checksum of the payload u64`, then the payload
-//! `bincode((cloud, extra))`. A foreign file (magic), a newer format
-//! (version), a truncated file (length) or a damaged one (checksum) each
-//! gives its own [`Error::Input`] naming the file.
+//! `bincode((cloud, extra))`. A foreign file (magic), another format
+//! (version: an older build's or a newer one's), a truncated file (length)
+//! or a damaged one (checksum) each gives its own [`Error::Input`] naming
+//! the file.
 
 use std::path::{Path, PathBuf};
 

@@ -274,7 +274,9 @@ pub struct ForceWorkspace {
     pub drift: Vec<Vec3>,
     /// Per particle and per element: the locate stage's remembered balls
     /// ([`crate::block::Anchor`]; kept between steps, not part of the state:
-    /// a new or moved slot starts empty and only costs a full locate).
+    /// a new slot starts empty and costs a full locate; a slot that passes
+    /// to another particle keeps its ball, which is the cell's, not the
+    /// particle's).
     pub anchor: Vec<crate::block::Anchor>,
     pub elem_anchor: Vec<crate::block::Anchor>,
     /// Per particle class.
