@@ -71,30 +71,37 @@ fn horner(c: &[f64], x: f64) -> f64 {
     c.iter().rev().fold(0.0, |p, &ck| p * x + ck)
 }
 
+/// The polynomial with coefficients `c` ([`PHI1`], [`PHI2`]) at `x`, of
+/// degree 4 below [`SHORT_BELOW`] and 8 below [`SERIES_BELOW`]; None above,
+/// where the closed forms take over.
+#[inline(always)]
+fn poly(x: f64, c: &[f64; 9]) -> Option<f64> {
+    if x < SHORT_BELOW {
+        Some(horner(&c[..5], x))
+    } else if x < SERIES_BELOW {
+        Some(horner(c, x))
+    } else {
+        None
+    }
+}
+
 /// `(1 - e^-x)/x` for x >= 0 (polynomials below [`SERIES_BELOW`]).
 #[inline(always)]
 pub fn phi1(x: f64) -> f64 {
-    if x < SHORT_BELOW {
-        horner(&PHI1[..5], x)
-    } else if x < SERIES_BELOW {
-        horner(&PHI1, x)
-    } else {
-        -(-x).exp_m1() / x
-    }
+    poly(x, &PHI1).unwrap_or_else(|| -(-x).exp_m1() / x)
 }
 
 /// `(phi1(x), phi2(x))` with one exponential, `phi2(x) = (x - 1 + e^-x)/x^2`
 /// (polynomials below [`SERIES_BELOW`]).
 #[inline(always)]
 pub fn phi12(x: f64) -> (f64, f64) {
-    if x < SHORT_BELOW {
-        (horner(&PHI1[..5], x), horner(&PHI2[..5], x))
-    } else if x < SERIES_BELOW {
-        (horner(&PHI1, x), horner(&PHI2, x))
-    } else {
-        let e = (-x).exp_m1();
-        let inv = 1.0 / x;
-        (-e * inv, (x + e) * inv * inv)
+    match (poly(x, &PHI1), poly(x, &PHI2)) {
+        (Some(p1), Some(p2)) => (p1, p2),
+        _ => {
+            let e = (-x).exp_m1();
+            let inv = 1.0 / x;
+            (-e * inv, (x + e) * inv * inv)
+        }
     }
 }
 

@@ -59,11 +59,23 @@ pub(crate) struct HalfFace {
 }
 
 impl HalfFace {
+    /// `d = (p - C_f) . S_f`, in the owner's orientation.
+    #[inline(always)]
+    fn plane(&self, p: &Vec3) -> f64 {
+        (p - self.centre).dot(&self.area)
+    }
+
+    /// Is a point at `d` ([`Self::plane`]) on the outer side of this face's
+    /// plane (the tie rule of the module docs)?
+    #[inline(always)]
+    fn outside_at(&self, d: f64) -> bool {
+        if self.owned { d > 0.0 } else { d <= 0.0 }
+    }
+
     /// Is `p` on the outer side of this face's plane (with the tie rule)?
     #[inline]
     fn outside(&self, p: &Vec3) -> bool {
-        let d = (p - self.centre).dot(&self.area);
-        if self.owned { d > 0.0 } else { d <= 0.0 }
+        self.outside_at(self.plane(p))
     }
 }
 
@@ -113,7 +125,7 @@ pub(crate) fn inner_boxes(
                         hf.iter().all(|h| out(h, &corner) <= -margin)
                     })
             };
-            let shrunk = b.inflated(-3.0 * margin);
+            let shrunk = b.inflated(-ball_margin(b));
             if fits(&shrunk) {
                 return shrunk;
             }
@@ -121,7 +133,7 @@ pub(crate) fn inner_boxes(
                 .iter()
                 .map(|h| out(h, &centres[c]))
                 .fold(f64::NEG_INFINITY, f64::max);
-            let half = (r - 3.0 * margin) / 3f64.sqrt();
+            let half = (r - ball_margin(b)) / 3f64.sqrt();
             let cube = Aabb {
                 min: centres[c].add_scalar(-half),
                 max: centres[c].add_scalar(half),
@@ -148,7 +160,7 @@ pub(crate) fn inner_spheres(
     half_faces: &[HalfFace],
     inward: &[f64],
     centres: &[Vec3],
-    bbox: &[Aabb],
+    ball_margins: &[f64],
 ) -> Vec<f64> {
     (0..centres.len())
         .map(|c| {
@@ -158,7 +170,7 @@ pub(crate) fn inner_spheres(
                 .zip(&inward[range])
                 .map(|(h, s)| (centres[c] - h.centre).dot(&h.area) * s)
                 .fold(f64::INFINITY, f64::min);
-            clear_ball_r2(nearest, ball_margin(&bbox[c]))
+            clear_ball_r2(nearest, ball_margins[c])
         })
         .collect()
 }
@@ -408,8 +420,8 @@ impl Mesh {
             .iter()
             .zip(&self.inward[range])
         {
-            let d = (p - h.centre).dot(&h.area);
-            inside &= !(if h.owned { d > 0.0 } else { d <= 0.0 });
+            let d = h.plane(p);
+            inside &= !h.outside_at(d);
             nearest = nearest.min(d * s);
         }
         (inside, nearest)

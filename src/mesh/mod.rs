@@ -548,7 +548,7 @@ impl Mesh {
             &half_faces,
             &inward,
             &cell_centres,
-            &cell_bbox,
+            &ball_margin,
         );
         Ok(Mesh {
             points,
