@@ -3,7 +3,7 @@
 //! rigid bodies), energy and angular momentum conserved.
 
 use cylflow::dynamics::{advance, euler_angles, quat_from_euler};
-use cylflow::physics::ForceWorkspace;
+use cylflow::physics::{ForceSettings, ForceWorkspace, GasSample, compute_forces};
 use cylflow::state::{Cloud, ParticleClass, Vec3};
 use std::f64::consts::PI;
 
@@ -82,5 +82,87 @@ fn torque_free_symmetric_top() {
         assert!(e_psi.abs() < 1e-4 && e_phi.abs() < 1e-4);
         assert!(drift_e < 1e-8 && drift_l < 1e-8);
         assert!((c.q[0].norm() - 1.0).abs() < 1e-14);
+    }
+}
+
+/// A spinning sphere in still gas: its angular velocity decays as
+/// `exp(-C t / I)`, `C = pi mu d^3` (the Stokes rotlet, 8 pi mu R^3;
+/// physics.md, rigid bodies) and `I = m d^2 / 10`, about its axis of spin,
+/// whatever the step: a sphere's rotation is a linear equation with
+/// constant coefficients in any frame, and its step is that equation's
+/// exponential (`dynamics::rotation::sphere_step_lanes`), so it holds at
+/// `dt = 50 I/C` as at `1e-3 I/C`. A sphere's stored orientation stays the
+/// injected one (nothing it feels depends on it); the cylinders next to it
+/// in the same groups of lanes still turn.
+///
+/// Tolerance: 1e-11 of the expected spin over up to 60 steps, plus 1e-15
+/// of the initial one. The decay is exact, so what is left is rounding: of
+/// the force (the Stokes law through Gidaspow's dilute branch at w = 0),
+/// of `phi1` and of the frame rotations, a few ulp per step (1e-14 after
+/// 60 steps at x = 1); and in a stiff step (x = 50: e^-50 of the spin
+/// left) the kick cancels all but 2e-22 of the spin, so the rounding of the
+/// cancelled part, an ulp of the spin before it, stays instead of the
+/// exact remainder (the translation's exponential step shares this: it is
+/// stable, not exact below the rounding).
+#[test]
+fn spinning_sphere_decays_at_the_stokes_rate() {
+    let (d, density, mu) = (2.5e-3, 2526.0, 1.8e-5);
+    let bead = ParticleClass {
+        name: "bead".into(),
+        length: 0.0,
+        diameter: d,
+        density,
+        n_elements: 1,
+    };
+    let rod = ParticleClass {
+        name: "rod".into(),
+        length: 6e-3,
+        diameter: 2e-3,
+        density,
+        n_elements: 3,
+    };
+    let i_sphere = bead.mass() * d * d / 10.0;
+    let c_rot = PI * mu * d.powi(3);
+    let gravity = Vec3::zeros();
+    // Steps in x = dt C / I, and as many as keep the decay far above the
+    // smallest normal number (e^-250 at x = 50).
+    for (x, steps) in [(1e-3, 60), (1.0, 60), (50.0, 5)] {
+        let dt = x * i_sphere / c_rot;
+        let mut c = Cloud {
+            classes: vec![bead.clone(), rod.clone()],
+            ..Default::default()
+        };
+        // Spheres alone in groups of four, and mixed with rods in a group.
+        for (id, class) in [0, 0, 0, 0, 0, 1, 0, 1, 1, 0].into_iter().enumerate() {
+            let k = id as f64;
+            let q = quat_from_euler(0.4 * k, 0.3 + 0.2 * k, 0.1 * k);
+            let omega_b = Vec3::new(300.0 - 20.0 * k, 40.0 * k, -150.0);
+            c.push(id as u64, class, Vec3::zeros(), Vec3::zeros(), q, omega_b);
+        }
+        let start = c.clone();
+        let gas = vec![GasSample::at_rest(1.2, mu, gravity); c.n_elements_total()];
+        let settings = ForceSettings::default();
+        let mut ws = ForceWorkspace::new();
+        for _ in 0..steps {
+            compute_forces(&mut c, &gas, &settings, gravity, &mut ws).unwrap();
+            advance(&mut c, &mut ws, dt).unwrap();
+            cylflow::dynamics::drift(&mut c, &ws).unwrap();
+        }
+        let decay = (-(steps as f64) * x).exp();
+        for i in 0..c.len() {
+            if c.class[i] == 0 {
+                let (w0, w) = (start.q[i] * start.omega[i], c.q[i] * c.omega[i]);
+                let err = (w - decay * w0).norm();
+                let tol = 1e-11 * (decay * w0).norm() + 1e-15 * w0.norm();
+                assert!(
+                    err < tol,
+                    "x = {x}, sphere {i}: omega {w:?} against {:?}, error {err:.2e} > {tol:.2e}",
+                    decay * w0
+                );
+                assert_eq!(c.q[i], start.q[i], "sphere {i}: its orientation stays");
+            } else {
+                assert_ne!(c.q[i], start.q[i], "rod {i} turns");
+            }
+        }
     }
 }

@@ -143,35 +143,54 @@ fn advance_group<const N: usize>(
         };
     }
     let q0 = Q::<N>::gather(|j| q[k0 + j]);
-    let (dx, v1) = translation::exponential_step_lanes(
-        &V3::gather(|j| v[k0 + j]),
-        &V3::gather(|j| f[k0 + j]),
-        &q0.axis(),
-        l!(trans_par),
-        l!(trans_perp),
-        g!(inv_mass),
-        dt,
-    );
-    let inertia = rotation::InertiaLanes {
-        transverse: g!(inertia_transverse),
-        axial: g!(inertia_axial),
-        inv_transverse: g!(inv_inertia_transverse),
-        inv_axial: g!(inv_inertia_axial),
-    };
-    let (q1, w1) = rotation::step_lanes(
-        &q0,
-        &V3::gather(|j| om[k0 + j]),
-        &V3::gather(|j| t[k0 + j]),
-        l!(rot_transverse),
-        l!(rot_axial),
-        &inertia,
-        dt,
-    );
-    for j in 0..N {
-        drift[k0 + j] = dx.lane(j);
-        v[k0 + j] = v1.lane(j);
-        q[k0 + j] = q1.lane(j);
-        om[k0 + j] = w1.lane(j);
+    let (v0, f0) = (V3::gather(|j| v[k0 + j]), V3::gather(|j| f[k0 + j]));
+    let (w0, t0) = (V3::gather(|j| om[k0 + j]), V3::gather(|j| t[k0 + j]));
+    // Spheres take their own step: isotropic drag (the force stage gives
+    // them trans_par = trans_perp), so no axis to split the force along, and
+    // a frame that does not turn (rotation::sphere_step_lanes). A group
+    // with both kinds computes both steps and each lane takes its own
+    // kind's, so a particle's bits do not depend on its neighbours.
+    let sphere: [bool; N] = std::array::from_fn(|j| cl[j].is_sphere());
+    let round = sphere.iter().any(|&s| s).then(|| {
+        let (dx, v1) =
+            translation::isotropic_step_lanes(&v0, &f0, l!(trans_perp), g!(inv_mass), dt);
+        let w1 = rotation::sphere_step_lanes(
+            &q0,
+            &w0,
+            &t0,
+            l!(rot_transverse),
+            g!(inv_inertia_transverse),
+            dt,
+        );
+        (dx, v1, w1)
+    });
+    let turned = (!sphere.iter().all(|&s| s)).then(|| {
+        let (dx, v1) = translation::exponential_step_lanes(
+            &v0,
+            &f0,
+            &q0.axis(),
+            l!(trans_par),
+            l!(trans_perp),
+            g!(inv_mass),
+            dt,
+        );
+        let inertia = rotation::InertiaLanes {
+            transverse: g!(inertia_transverse),
+            axial: g!(inertia_axial),
+            inv_transverse: g!(inv_inertia_transverse),
+            inv_axial: g!(inv_inertia_axial),
+        };
+        let (c_t, c_a) = (l!(rot_transverse), l!(rot_axial));
+        let (q1, w1) = rotation::step_lanes(&q0, &w0, &t0, c_t, c_a, &inertia, dt);
+        (dx, v1, q1, w1)
+    });
+    for (j, &is_sphere) in sphere.iter().enumerate() {
+        let i = k0 + j;
+        if let (true, Some((dx, v1, w1))) = (is_sphere, &round) {
+            (drift[i], v[i], om[i]) = (dx.lane(j), v1.lane(j), w1.lane(j));
+        } else if let Some((dx, v1, q1, w1)) = &turned {
+            (drift[i], v[i], q[i], om[i]) = (dx.lane(j), v1.lane(j), q1.lane(j), w1.lane(j));
+        }
     }
     Ok(())
 }

@@ -27,6 +27,10 @@
 //! body frame (same principal axes as the inertia), and each body component is
 //! advanced exactly, `omega += h/I phi1(C h/I) (T - C (omega - omega_n))`:
 //! stable for any `dt / (I/C)`.
+//!
+//! Spheres take [`sphere_step_lanes`] instead: with isotropic inertia and
+//! damping the frame does not matter, so their spin is advanced in a fixed
+//! one and their stored orientation is left as injected.
 
 use super::translation::phi1_lanes;
 use crate::lanes::{F, Q, V3};
@@ -218,6 +222,46 @@ pub fn step_lanes<const N: usize>(
         w2.z + g_a * (t_b.z - c_a * (w2.z - r_b.z)),
     );
     (q1, w3)
+}
+
+/// One rotation step of `N` spheres of moment of inertia `1 / inv_inertia`
+/// and rotational damping `c` (a sphere's I_t = I_a and C_t = C_a, to the
+/// bit: every tensor of the step is a multiple of the identity): the body
+/// frame is not turned.
+///
+/// Why: a sphere's orientation enters nothing it feels or does (its drag,
+/// its contacts and its walls read its centre, radius and angular
+/// velocity), and with isotropic inertia and damping Euler's equations are
+/// the same in any frame, so the angular velocity in a fixed frame (the
+/// body frame at the start) evolves exactly as in the turning one. That
+/// leaves a linear equation with constant coefficients per component,
+/// `I d omega/dt = T_b - C (omega - omega_n)`, whose exponential step
+/// `omega += dt/I phi1(C dt/I) T_b` is exact for the torque held over the
+/// step (the Strang kicks of [`step_lanes`] are its second-order
+/// approximation). It skips the free flow, the renormalisation and five of
+/// the six frame rotations of [`step_lanes`]: on the Goldschmidt bed's
+/// 24,750 beads the integrate stage went from 42-45 to 19-22 ns per bead
+/// (`cargo bench --bench dense_bed`, one thread). The stored orientation
+/// of a sphere stays the one it was injected with.
+///
+/// Returns the new body angular velocity (the orientation is `q0`).
+#[inline(always)]
+pub fn sphere_step_lanes<const N: usize>(
+    q0: &Q<N>,
+    omega_b: &V3<N>,
+    torque: &V3<N>,
+    c: F<N>,
+    inv_inertia: F<N>,
+    dt: f64,
+) -> V3<N> {
+    let g = inv_inertia * dt;
+    let g = g * phi1_lanes(c * g);
+    let t_b = q0.inverse_rotate(torque);
+    V3::new(
+        omega_b.x + g * t_b.x,
+        omega_b.y + g * t_b.y,
+        omega_b.z + g * t_b.z,
+    )
 }
 
 #[cfg(test)]

@@ -180,6 +180,23 @@ pub fn exponential_step_lanes<const N: usize>(
     (dx, v1)
 }
 
+/// [`exponential_step_lanes`] of `N` spheres, whose drag is isotropic
+/// (`b = b_par = b_perp`): no axis to split the force along, one set of
+/// exponentials.
+#[inline(always)]
+pub fn isotropic_step_lanes<const N: usize>(
+    v: &V3<N>,
+    force: &V3<N>,
+    b: F<N>,
+    inv_mass: F<N>,
+    dt: f64,
+) -> (V3<N>, V3<N>) {
+    let (p1, p2) = phi12_lanes(b * dt * inv_mass);
+    let v1 = *v + force.scale(p1 * inv_mass * dt);
+    let dx = v.times(dt) + force.scale(p2 * inv_mass * (dt * dt));
+    (dx, v1)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

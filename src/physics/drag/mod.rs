@@ -203,6 +203,13 @@ pub struct ClassConstants {
 }
 
 impl ClassConstants {
+    /// A sphere (length 0): isotropic inertia, drag and rotational
+    /// resistance, and no axis that anything it feels depends on.
+    #[inline(always)]
+    pub fn is_sphere(&self) -> bool {
+        self.length == 0.0
+    }
+
     pub fn new(c: &ParticleClass) -> Self {
         let shape = if c.is_sphere() {
             Shape::sphere(c)
