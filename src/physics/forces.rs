@@ -159,7 +159,48 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
                 .get(class[k] as usize)
                 .ok_or_else(|| Error::Runtime(format!("particle {}: unknown class", id[k])))?;
             let n = cc.n_elements;
-            // Four one-element particles of one class (a bed of spheres):
+            // Spheres: up to LANES of one class side by side, by the
+            // sphere's own arithmetic (`spheres`), whether they come in a
+            // full group or not, so a sphere's bits do not depend on its
+            // neighbours.
+            if n == 1 && cc.is_sphere() {
+                let m = class[k..force.len().min(k + LANES)]
+                    .iter()
+                    .take_while(|&&c| c == class[k])
+                    .count();
+                let mut at = [(0usize, 0usize); LANES];
+                for (j, slot) in at.iter_mut().enumerate() {
+                    let jj = k + j.min(m - 1);
+                    let range =
+                        block::element_range(elem_start[jj], elem_first, 1, elem_cell.len())
+                            .ok_or_else(|| block::layout_error(first + jj))?;
+                    let g0 = elem_first + range.start;
+                    if g0 + 1 > self.gas.len() {
+                        return Err(Error::Runtime(format!(
+                            "force stage: elements of particle {} beyond the gas samples",
+                            id[jj]
+                        )));
+                    }
+                    *slot = (range.start, g0);
+                }
+                spheres(
+                    self,
+                    cc,
+                    &read,
+                    (k, m),
+                    at,
+                    elem_force,
+                    elem_beta,
+                    (
+                        &mut force[k..k + m],
+                        &mut torque[k..k + m],
+                        &mut lin[k..k + m],
+                    ),
+                )?;
+                k += m;
+                continue;
+            }
+            // Four one-element cylinders of one class:
             // side by side, one lane each (the element lanes of `particle`
             // would compute one element four times).
             if n == 1
@@ -722,6 +763,121 @@ fn singles<G: GasAt>(
         force[k] = f;
         torque[k] = t;
         lin[k] = li;
+    }
+    Ok(())
+}
+
+/// The forces of `m` (1 to `LANES`) spheres of class `cc` (one element
+/// each), block particles `k0..k0 + m` with their (block element, gas
+/// sample) indices `at` (the unused lanes repeat the last sphere and are
+/// not written): one lane per sphere.
+///
+/// A sphere's arithmetic, not [`singles`]' with an axis: its drag is
+/// isotropic (the orientation mean `(par + 2 perp)/3` of the model's
+/// resistances, which every model gives equal for a sphere, up to the
+/// rounding of its split), it has no element offset, so no torque of the
+/// drag about its centre and no relative velocity from its rotation, and
+/// its rotational resistance is the Stokes one scaled as the drag (the
+/// general path's `finish` with `a` dropping out: `deficit = C_rot f`,
+/// `C_ax = C_rot f`, so the torque is `-C_rot f omega`). That skips the
+/// axis, three cross products and the splits along it: the Goldschmidt
+/// bed's force stage went from 66-72 to 36-39 ns per bead (`cargo bench
+/// --bench dense_bed`, one thread).
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
+#[inline(always)]
+fn spheres<G: GasAt>(
+    ctx: &ForceCtx<G>,
+    cc: &ClassConstants,
+    p: &BlockIn,
+    (k0, m): (usize, usize),
+    at: [(usize, usize); LANES],
+    elem_force: &mut [Vec3],
+    elem_beta: &mut [ElementBeta],
+    out: (&mut [Vec3], &mut [Vec3], &mut [Linearisation]),
+) -> Result<()> {
+    let s = ctx.settings;
+    debug_assert!(cc.n_elements == 1 && cc.is_sphere() && (1..=LANES).contains(&m));
+    let mut gas = GasLanes::default();
+    let (mut om, mut gp) = ([Vec3::zeros(); LANES], [Vec3::zeros(); LANES]);
+    let (mut wx, mut wy, mut wz, mut wn) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
+    let mut bad = None;
+    for k in (0..LANES).step_by(2) {
+        let mut g = [GasSample::at_rest(0.0, 0.0, Vec3::zeros()); 2];
+        let mut v = [Vec3::zeros(); 2];
+        for h in 0..2 {
+            let j = k + h;
+            let (e0, g0) = at[j];
+            let i = k0 + j.min(m - 1);
+            om[j] = p.q[i] * p.omega[i];
+            v[h] = p.vel[i];
+            g[h] = ctx.gas.at(g0, p.elem_cell[e0], &p.elem_pos[e0]);
+            let ok = g[h].alpha > 0.0 && g[h].alpha <= 1.0 && g[h].rho > 0.0 && g[h].mu > 0.0;
+            if !ok && bad.is_none() {
+                bad = Some((i, g[h]));
+            }
+        }
+        gas.set_pair(k, &g[0], &g[1]);
+        (gp[k], gp[k + 1]) = (g[0].grad_p, g[1].grad_p);
+        // w = u - v: a sphere's centre is its one element.
+        let x = f64x2::new([g[0].u.x, g[1].u.x]) - f64x2::new([v[0].x, v[1].x]);
+        let y = f64x2::new([g[0].u.y, g[1].u.y]) - f64x2::new([v[0].y, v[1].y]);
+        let z = f64x2::new([g[0].u.z, g[1].u.z]) - f64x2::new([v[0].z, v[1].z]);
+        let n = (x * x + y * y + z * z).sqrt();
+        wx[k..k + 2].copy_from_slice(&x.to_array());
+        wy[k..k + 2].copy_from_slice(&y.to_array());
+        wz[k..k + 2].copy_from_slice(&z.to_array());
+        wn[k..k + 2].copy_from_slice(&n.to_array());
+    }
+    if let Some((i, g)) = bad {
+        return Err(Error::Runtime(format!(
+            "particle {} element 0: gas sample alpha = {}, rho = {}, mu = {}; \
+             expected 0 < alpha <= 1, rho > 0, mu > 0",
+            p.id[i], g.alpha, g.rho, g.mu
+        )));
+    }
+    let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
+    let (force, torque, lin) = out;
+    for k in 0..m {
+        let beta = (res.par[k] + 2.0 * res.perp[k]) * THIRD;
+        let drag = Vec3::new(beta * wx[k], beta * wy[k], beta * wz[k]);
+        let mut f_gas = drag;
+        if s.pressure_gradient {
+            f_gas -= cc.element_volume * gp[k];
+        } else if s.buoyancy {
+            f_gas -= gas.rho[k] * cc.element_volume * ctx.gravity;
+        }
+        let e0 = at[k].0;
+        if ctx.store_elements {
+            elem_force[e0] = f_gas;
+            elem_beta[e0] = ElementBeta::isotropic(beta, drag);
+        }
+        let f = f_gas + cc.mass * ctx.gravity;
+        // The Stokes rotational resistance scaled by the model's drag over
+        // Stokes' (the factor `finish` applies to a chain).
+        let c = if s.rotational_resistance {
+            cc.stokes.rot_transverse * (res.perp[k] * cc.inv_stokes_perp)
+        } else {
+            0.0
+        };
+        let t = -c * om[k];
+        let i = k0 + k;
+        if !(f.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite())) {
+            return Err(Error::Runtime(format!(
+                "particle {}: non-finite hydrodynamic force or torque (force {f:?}, torque \
+                 {t:?}): the drag, pressure-gradient or gravity term overflowed; check the gas \
+                 fields at its elements (U, p) and its class's size and density",
+                p.id[i]
+            )));
+        }
+        let l = 1.0 + res.dlog[k];
+        force[k] = f;
+        torque[k] = t;
+        lin[k] = Linearisation {
+            trans_par: beta * l,
+            trans_perp: beta * l,
+            rot_transverse: c,
+            rot_axial: c,
+        };
     }
     Ok(())
 }

@@ -21,6 +21,15 @@
 //! times `1 + d ln beta / d ln |w|` (`physics/forces.rs`'s `finish`, shared),
 //! plus the pitching torque when that model is on, for cylinders
 //! ([`super::pitching_torque`]).
+//!
+//! A sphere (length 0, one element) has no axis: its relative velocity is
+//! `w = u - v`, its drag `beta w` with `beta` the orientation mean
+//! `(par + 2 perp)/3` of the law's resistances (equal for a sphere, up to
+//! the rounding of the split), its torque `-C_rot (perp / perp_Stokes)
+//! omega` (the Stokes rotational resistance scaled as the drag, which is
+//! what the chain's rotational terms reduce to without an axis), and its
+//! linearisation `beta (1 + d ln beta / d ln |w|)` and `C_rot perp /
+//! perp_Stokes` about every axis ([`sphere_forces`]).
 
 use super::drag::{self, ClassConstants, GasState};
 use super::forces::{ForceCtx, GasAt, Sums, THIRD, finish, pitching_torque_of};
@@ -50,6 +59,9 @@ pub fn particle_forces<G: GasAt>(
     settings: &ForceSettings,
     gravity: Vec3,
 ) -> Result<ParticleForces> {
+    if cc.n_elements == 1 && cc.is_sphere() {
+        return sphere_forces(cloud, i, gas, cc, settings, gravity);
+    }
     let a = crate::state::axis(&cloud.q[i]);
     let omega = cloud.q[i] * cloud.omega[i];
     let v = cloud.vel[i];
@@ -146,4 +158,53 @@ pub fn particle_forces<G: GasAt>(
     }
     (out.force, out.torque, out.lin) = (force, torque, lin);
     Ok(out)
+}
+
+/// [`particle_forces`] of a sphere (module docs).
+fn sphere_forces<G: GasAt>(
+    cloud: &Cloud,
+    i: usize,
+    gas: &G,
+    cc: &ClassConstants,
+    settings: &ForceSettings,
+    gravity: Vec3,
+) -> Result<ParticleForces> {
+    let e = cloud.elem_start[i] as usize;
+    let g = gas.at(e, cloud.elem_cell[e], &cloud.elem_pos[e]);
+    let v = cloud.vel[i];
+    let w = Vec3::new(g.u.x - v.x, g.u.y - v.y, g.u.z - v.z);
+    let wn = (w.x * w.x + w.y * w.y + w.z * w.z).sqrt();
+    let res = drag::resistance(
+        settings.drag_model,
+        cc,
+        &GasState::new(g.alpha, g.rho, g.mu),
+        wn,
+    );
+    let beta = (res.par + 2.0 * res.perp) * THIRD;
+    let drag = beta * w;
+    let mut f = drag;
+    if settings.pressure_gradient {
+        f -= cc.element_volume * g.grad_p;
+    } else if settings.buoyancy {
+        f -= g.rho * cc.element_volume * gravity;
+    }
+    let c = if settings.rotational_resistance {
+        cc.stokes.rot_transverse * (res.perp * cc.inv_stokes_perp)
+    } else {
+        0.0
+    };
+    let omega = cloud.q[i] * cloud.omega[i];
+    let l = 1.0 + res.dlog;
+    Ok(ParticleForces {
+        force: f + cc.mass * gravity,
+        torque: -c * omega,
+        lin: Linearisation {
+            trans_par: beta * l,
+            trans_perp: beta * l,
+            rot_transverse: c,
+            rot_axial: c,
+        },
+        elem_force: vec![f],
+        elem_beta: vec![ElementBeta::isotropic(beta, drag)],
+    })
 }
