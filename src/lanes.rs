@@ -178,7 +178,8 @@ impl<const N: usize> Q<N> {
         }
     }
     /// Lane `k`, taken as a unit quaternion as it is (the integrator
-    /// renormalises before it stores).
+    /// renormalises what it turns before it stores; a sphere's orientation
+    /// it stores as it read it).
     #[inline(always)]
     pub fn lane(&self, k: usize) -> Quat {
         Quat::new_unchecked(nalgebra::Quaternion::new(

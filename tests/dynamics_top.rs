@@ -87,23 +87,24 @@ fn torque_free_symmetric_top() {
 
 /// A spinning sphere in still gas: its angular velocity decays as
 /// `exp(-C t / I)`, `C = pi mu d^3` (the Stokes rotlet, 8 pi mu R^3;
-/// physics.md, rigid bodies) and `I = m d^2 / 10`, about its axis of spin,
-/// whatever the step: a sphere's rotation is a linear equation with
-/// constant coefficients in any frame, and its step is that equation's
-/// exponential (`dynamics::rotation::sphere_step_lanes`), so it holds at
-/// `dt = 50 I/C` as at `1e-3 I/C`. A sphere's stored orientation stays the
-/// injected one (nothing it feels depends on it); the cylinders next to it
-/// in the same groups of lanes still turn.
+/// physics.md, rigid bodies) and `I = m d^2 / 10`, about its axis of spin:
+/// each step multiplies the world spin by `e^-x`, `x = C dt / I`, at any
+/// step (a sphere's rotation is a linear equation with constant
+/// coefficients in any frame, and its step is that equation's exponential,
+/// `dynamics::rotation::sphere_step_lanes`). A sphere's stored orientation
+/// stays the injected one (nothing it feels depends on it); the rods next
+/// to it in the same groups of lanes still turn.
 ///
-/// Tolerance: 1e-11 of the expected spin over up to 60 steps, plus 1e-15
-/// of the initial one. The decay is exact, so what is left is rounding: of
-/// the force (the Stokes law through Gidaspow's dilute branch at w = 0),
-/// of `phi1` and of the frame rotations, a few ulp per step (1e-14 after
-/// 60 steps at x = 1); and in a stiff step (x = 50: e^-50 of the spin
-/// left) the kick cancels all but 2e-22 of the spin, so the rounding of the
-/// cancelled part, an ulp of the spin before it, stays instead of the
-/// exact remainder (the translation's exponential step shares this: it is
-/// stable, not exact below the rounding).
+/// Checked step by step, so that every step is held to its own factor:
+/// within 1e-12 of `e^-x` times the spin before it, plus 16 ulp of that
+/// spin. At x = 1e-3 and x = 1 the first term is the test (the rounding of
+/// the force through Gidaspow's dilute branch at w = 0, of `phi1` and of
+/// the frame rotations is a few ulp). At x = 50 a step leaves e^-50 =
+/// 2e-22 of the spin, far below the rounding of the kick that cancels the
+/// rest, so there the test is the stability bound of the exponential step:
+/// what remains is the rounding of the torque, of its turn into the body
+/// frame and of the kick, a few ulp of the spin before it (measured up to
+/// 4.3), never more than 16.
 #[test]
 fn spinning_sphere_decays_at_the_stokes_rate() {
     let (d, density, mu) = (2.5e-3, 2526.0, 1.8e-5);
@@ -124,10 +125,11 @@ fn spinning_sphere_decays_at_the_stokes_rate() {
     let i_sphere = bead.mass() * d * d / 10.0;
     let c_rot = PI * mu * d.powi(3);
     let gravity = Vec3::zeros();
-    // Steps in x = dt C / I, and as many as keep the decay far above the
-    // smallest normal number (e^-250 at x = 50).
+    // Steps in x = dt C / I, and as many as keep the spin far above the
+    // smallest normal number (1e-77 of it after 5 steps at x = 50).
     for (x, steps) in [(1e-3, 60), (1.0, 60), (50.0, 5)] {
         let dt = x * i_sphere / c_rot;
+        let factor = (-x).exp();
         let mut c = Cloud {
             classes: vec![bead.clone(), rod.clone()],
             ..Default::default()
@@ -143,22 +145,25 @@ fn spinning_sphere_decays_at_the_stokes_rate() {
         let gas = vec![GasSample::at_rest(1.2, mu, gravity); c.n_elements_total()];
         let settings = ForceSettings::default();
         let mut ws = ForceWorkspace::new();
-        for _ in 0..steps {
+        for step in 0..steps {
+            let before = c.clone();
             compute_forces(&mut c, &gas, &settings, gravity, &mut ws).unwrap();
             advance(&mut c, &mut ws, dt).unwrap();
             cylflow::dynamics::drift(&mut c, &ws).unwrap();
+            for i in (0..c.len()).filter(|&i| c.class[i] == 0) {
+                let (w0, w) = (before.q[i] * before.omega[i], c.q[i] * c.omega[i]);
+                let err = (w - factor * w0).norm();
+                let tol = 1e-12 * factor * w0.norm() + 16.0 * f64::EPSILON * w0.norm();
+                assert!(
+                    err <= tol,
+                    "x = {x}, step {step}, sphere {i}: omega {w:?} against {:?}, error \
+                     {err:.2e} > {tol:.2e}",
+                    factor * w0
+                );
+            }
         }
-        let decay = (-(steps as f64) * x).exp();
         for i in 0..c.len() {
             if c.class[i] == 0 {
-                let (w0, w) = (start.q[i] * start.omega[i], c.q[i] * c.omega[i]);
-                let err = (w - decay * w0).norm();
-                let tol = 1e-11 * (decay * w0).norm() + 1e-15 * w0.norm();
-                assert!(
-                    err < tol,
-                    "x = {x}, sphere {i}: omega {w:?} against {:?}, error {err:.2e} > {tol:.2e}",
-                    decay * w0
-                );
                 assert_eq!(c.q[i], start.q[i], "sphere {i}: its orientation stays");
             } else {
                 assert_ne!(c.q[i], start.q[i], "rod {i} turns");

@@ -1,7 +1,8 @@
-//! Rigid-body integrators of the cylinders: translation exponential in the
+//! Rigid-body integrators of the particles: translation exponential in the
 //! drag ([`translation`]), rotation by a Strang splitting with the exact
-//! free symmetric-top flow and implicit damping ([`rotation`]), and the
-//! Euler angles for output ([`euler`]).
+//! free symmetric-top flow and implicit damping ([`rotation`]; a sphere's
+//! spin in a fixed frame, its orientation left as injected), and the Euler
+//! angles for output ([`euler`]).
 
 pub mod euler;
 pub mod rotation;
@@ -17,7 +18,8 @@ use crate::physics::drag::ClassConstants;
 use crate::state::Cloud;
 use rayon::prelude::*;
 
-/// Advance every particle's velocity, orientation and angular velocity by
+/// Advance every particle's velocity, orientation (not a sphere's: see
+/// [`rotation::sphere_step_lanes`]) and angular velocity by
 /// `dt` with the forces and torques in `cloud.force`/`cloud.torque` and the
 /// linearisation in `ws.lin` (both from [`crate::physics::compute_forces`]
 /// of this step), and write the displacement of the step into `ws.drift`:

@@ -237,11 +237,13 @@ pub fn step_lanes<const N: usize>(
 /// leaves a linear equation with constant coefficients per component,
 /// `I d omega/dt = T_b - C (omega - omega_n)`, whose exponential step
 /// `omega += dt/I phi1(C dt/I) T_b` is exact for the torque held over the
-/// step (the Strang kicks of [`step_lanes`] are its second-order
-/// approximation). It skips the free flow, the renormalisation and five of
-/// the six frame rotations of [`step_lanes`]: on the Goldschmidt bed's
-/// 24,750 beads the integrate stage went from 42-45 to 19-22 ns per bead
-/// (`cargo bench --bench dense_bed`, one thread). The stored orientation
+/// step. It is what the two damped half kicks of [`step_lanes`] compose to
+/// for a sphere (`2 g - C g^2 = dt/I phi1(C dt/I)` with `g = h/I phi1(C
+/// h/I)`), so the answer is the same up to rounding; the gain is the work:
+/// it skips the free flow, the renormalisation and five of the six frame
+/// rotations of [`step_lanes`]. On the Goldschmidt bed's 24,750 beads the
+/// integrate stage went from 40-42 to 20-21 ns per bead (`cargo bench
+/// --bench dense_bed`, one thread, 2e-4 s). The stored orientation
 /// of a sphere stays the one it was injected with.
 ///
 /// Returns the new body angular velocity (the orientation is `q0`).
@@ -267,6 +269,42 @@ pub fn sphere_step_lanes<const N: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// For a sphere (I_t = I_a, C_t = C_a) the fixed-frame step gives the
+    /// world spin of the general step, whose two damped half kicks compose
+    /// to the same exponential (`sphere_step_lanes`' docs): within 1e-14
+    /// relative over damping from 1e-4 to 30 per step, with and without a
+    /// torque (rounding of the general step's six frame rotations and its
+    /// two kicks), four lanes at once.
+    #[test]
+    fn sphere_step_is_the_general_step_of_a_sphere() {
+        let q0 = Q::<4>::gather(|k| {
+            Quat::from_scaled_axis(Vec3::new(0.3 + k as f64, -1.1, 0.7 * k as f64))
+        });
+        let w0 = V3::<4>::gather(|k| Vec3::new(120.0, -40.0 * k as f64, 15.0 + k as f64));
+        let (i, dt) = (2.5e-10, 1e-4);
+        for x in [1e-4, 0.3, 30.0] {
+            let c = F::<4>::splat(x * i / dt);
+            for t in [0.0, 3e-8] {
+                let torque = V3::<4>::gather(|k| Vec3::new(t, -2.0 * t, t * k as f64));
+                let inertia = InertiaLanes {
+                    transverse: F::splat(i),
+                    axial: F::splat(i),
+                    inv_transverse: F::splat(1.0 / i),
+                    inv_axial: F::splat(1.0 / i),
+                };
+                let w_s = sphere_step_lanes(&q0, &w0, &torque, c, F::splat(1.0 / i), dt);
+                let (q1, w_g) = step_lanes(&q0, &w0, &torque, c, c, &inertia, dt);
+                for k in 0..4 {
+                    let (a, b) = (q0.lane(k) * w_s.lane(k), q1.lane(k) * w_g.lane(k));
+                    assert!(
+                        (a - b).norm() <= 1e-14 * b.norm(),
+                        "x = {x}, torque {t}, lane {k}: {a:?} against {b:?}"
+                    );
+                }
+            }
+        }
+    }
 
     /// The series branch of `half_angle` against libm on both sides of its
     /// switch at theta = 0.1: within 2 ulp (the series' truncation error is

@@ -152,6 +152,25 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
             elem_cell,
             elem_pos,
         };
+        // The (block element, gas sample) of each lane for the one-element
+        // particles k..k + m, the lanes beyond m repeating the last.
+        let lanes_at = |k: usize, m: usize| -> Result<[(usize, usize); LANES]> {
+            let mut at = [(0usize, 0usize); LANES];
+            for (j, slot) in at.iter_mut().enumerate() {
+                let i = k + j.min(m - 1);
+                let range = block::element_range(elem_start[i], elem_first, 1, elem_cell.len())
+                    .ok_or_else(|| block::layout_error(first + i))?;
+                let g0 = elem_first + range.start;
+                if g0 + 1 > self.gas.len() {
+                    return Err(Error::Runtime(format!(
+                        "force stage: elements of particle {} beyond the gas samples",
+                        id[i]
+                    )));
+                }
+                *slot = (range.start, g0);
+            }
+            Ok(at)
+        };
         let mut k = 0;
         while k < force.len() {
             let cc = self
@@ -163,32 +182,17 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
             // sphere's own arithmetic (`spheres`), whether they come in a
             // full group or not, so a sphere's bits do not depend on its
             // neighbours.
-            if n == 1 && cc.is_sphere() {
+            if cc.is_sphere() {
                 let m = class[k..force.len().min(k + LANES)]
                     .iter()
                     .take_while(|&&c| c == class[k])
                     .count();
-                let mut at = [(0usize, 0usize); LANES];
-                for (j, slot) in at.iter_mut().enumerate() {
-                    let jj = k + j.min(m - 1);
-                    let range =
-                        block::element_range(elem_start[jj], elem_first, 1, elem_cell.len())
-                            .ok_or_else(|| block::layout_error(first + jj))?;
-                    let g0 = elem_first + range.start;
-                    if g0 + 1 > self.gas.len() {
-                        return Err(Error::Runtime(format!(
-                            "force stage: elements of particle {} beyond the gas samples",
-                            id[jj]
-                        )));
-                    }
-                    *slot = (range.start, g0);
-                }
                 spheres(
                     self,
                     cc,
                     &read,
                     (k, m),
-                    at,
+                    lanes_at(k, m)?,
                     elem_force,
                     elem_beta,
                     (
@@ -207,26 +211,12 @@ impl<'a, G: GasAt> ForceCtx<'a, G> {
                 && k + LANES <= force.len()
                 && class[k..k + LANES].iter().all(|&c| c == class[k])
             {
-                let mut at = [(0usize, 0usize); LANES];
-                for (j, slot) in at.iter_mut().enumerate() {
-                    let range =
-                        block::element_range(elem_start[k + j], elem_first, 1, elem_cell.len())
-                            .ok_or_else(|| block::layout_error(first + k + j))?;
-                    let g0 = elem_first + range.start;
-                    if g0 + 1 > self.gas.len() {
-                        return Err(Error::Runtime(format!(
-                            "force stage: elements of particle {} beyond the gas samples",
-                            id[k + j]
-                        )));
-                    }
-                    *slot = (range.start, g0);
-                }
                 singles(
                     self,
                     cc,
                     &read,
                     k,
-                    at,
+                    lanes_at(k, LANES)?,
                     elem_force,
                     elem_beta,
                     (
@@ -781,7 +771,7 @@ fn singles<G: GasAt>(
 /// general path's `finish` with `a` dropping out: `deficit = C_rot f`,
 /// `C_ax = C_rot f`, so the torque is `-C_rot f omega`). That skips the
 /// axis, three cross products and the splits along it: the Goldschmidt
-/// bed's force stage went from 66-72 to 36-39 ns per bead (`cargo bench
+/// bed's force stage went from 66-67 to 40 ns per bead (`cargo bench
 /// --bench dense_bed`, one thread).
 #[allow(clippy::needless_range_loop, clippy::too_many_arguments)]
 #[inline(always)]
@@ -796,7 +786,7 @@ fn spheres<G: GasAt>(
     out: (&mut [Vec3], &mut [Vec3], &mut [Linearisation]),
 ) -> Result<()> {
     let s = ctx.settings;
-    debug_assert!(cc.n_elements == 1 && cc.is_sphere() && (1..=LANES).contains(&m));
+    debug_assert!(cc.is_sphere() && (1..=LANES).contains(&m));
     let mut gas = GasLanes::default();
     let (mut om, mut gp) = ([Vec3::zeros(); LANES], [Vec3::zeros(); LANES]);
     let (mut wx, mut wy, mut wz, mut wn) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);

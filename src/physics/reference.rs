@@ -59,7 +59,7 @@ pub fn particle_forces<G: GasAt>(
     settings: &ForceSettings,
     gravity: Vec3,
 ) -> Result<ParticleForces> {
-    if cc.n_elements == 1 && cc.is_sphere() {
+    if cc.is_sphere() {
         return sphere_forces(cloud, i, gas, cc, settings, gravity);
     }
     let a = crate::state::axis(&cloud.q[i]);
@@ -194,10 +194,18 @@ fn sphere_forces<G: GasAt>(
         0.0
     };
     let omega = cloud.q[i] * cloud.omega[i];
+    let (force, torque) = (f + cc.mass * gravity, -c * omega);
+    if !(force.iter().all(|x| x.is_finite()) && torque.iter().all(|x| x.is_finite())) {
+        return Err(crate::error::Error::Runtime(format!(
+            "particle {}: non-finite hydrodynamic force or torque (force {force:?}, torque \
+             {torque:?})",
+            cloud.id[i]
+        )));
+    }
     let l = 1.0 + res.dlog;
     Ok(ParticleForces {
-        force: f + cc.mass * gravity,
-        torque: -c * omega,
+        force,
+        torque,
         lin: Linearisation {
             trans_par: beta * l,
             trans_perp: beta * l,

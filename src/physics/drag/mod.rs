@@ -203,11 +203,15 @@ pub struct ClassConstants {
 }
 
 impl ClassConstants {
-    /// A sphere (length 0): isotropic inertia, drag and rotational
-    /// resistance, and no axis that anything it feels depends on.
+    /// A sphere (length 0, one element): isotropic inertia, drag and
+    /// rotational resistance, and no axis that anything it feels depends
+    /// on. The force stage and the integrator both ask this, so that a
+    /// class takes the sphere's arithmetic in both or in neither (a
+    /// length-0 class of several elements, which the case dictionaries
+    /// reject, would be a chain).
     #[inline(always)]
     pub fn is_sphere(&self) -> bool {
-        self.length == 0.0
+        self.length == 0.0 && self.n_elements == 1
     }
 
     pub fn new(c: &ParticleClass) -> Self {
