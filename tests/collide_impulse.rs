@@ -5,7 +5,9 @@ use cylflow::contacts::geometry::{
     Capsule, axis_gap, cross_section, excluded_surface_area, mean_cross_section,
     sample_sphere_contact, sample_surface_contact,
 };
-use cylflow::contacts::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
+use cylflow::contacts::impulse::{
+    ContactBody, ImpactLaw, collision_matrix, resolve, resolve_spheres,
+};
 use cylflow::state::{Quat, Vec3};
 use nalgebra::Matrix3;
 use rand::{RngExt, SeedableRng};
@@ -246,6 +248,68 @@ fn equal_spheres_stick_slide_threshold() {
             }
         }
     }
+}
+
+/// Two spheres' closed form (`resolve_spheres`) against Routh's path
+/// (`resolve`) for the same pair: 2000 random pairs of unequal spheres
+/// (masses 0.1-10, radii 0.1-1, rotated: their world inertia is isotropic
+/// whatever the rotation), random approach and slip, e in [0, 1], mu in
+/// [0, 1.5]. The impulses agree within 1e-12 of their size (the path
+/// integrates a K whose slip direction does not turn, so its pieces are
+/// exact; what is left is the rounding of its contact frame), and the two
+/// agree on sticking except within 1e-9 of the threshold, where rounding
+/// may decide either way. Also the energy: never gained (1e-12 of the
+/// impact's kinetic energy scale).
+#[test]
+fn sphere_closed_form_is_the_path_of_two_spheres() {
+    let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
+    let (mut stuck, mut slid) = (0, 0);
+    for _ in 0..2000 {
+        let (m1, m2) = (
+            10f64.powf(rng.random_range(-1.0..1.0)),
+            10f64.powf(rng.random_range(-1.0..1.0)),
+        );
+        let (r1, r2) = (rng.random_range(0.1..1.0), rng.random_range(0.1..1.0));
+        let n = normal3(&mut rng).normalize();
+        let rot = |rng: &mut Xoshiro256PlusPlus| {
+            Quat::from_scaled_axis(normal3(rng) * rng.random_range(0.0..3.0))
+                .to_rotation_matrix()
+                .into_inner()
+        };
+        let mut b1 = sphere(m1, r1, Vec3::zeros(), Vec3::zeros(), -n * r1);
+        let mut b2 = sphere(m2, r2, Vec3::zeros(), Vec3::zeros(), n * r2);
+        (b1.rot, b2.rot) = (rot(&mut rng), rot(&mut rng));
+        let un = -rng.random_range(0.01..3.0);
+        let t = normal3(&mut rng);
+        let t = (t - n * n.dot(&t)).normalize();
+        let u = n * un + t * rng.random_range(0.0..6.0);
+        let law = ImpactLaw {
+            restitution: rng.random_range(0.0..1.0),
+            friction: rng.random_range(0.0..1.5),
+        };
+        let k = collision_matrix(&b1.contact(), &b2.contact());
+        let path = resolve(&k, &u, &n, &law);
+        let a = 1.0 / m1 + 1.0 / m2;
+        let b = r1 * r1 / b1.inertia_body.x + r2 * r2 / b2.inertia_body.x;
+        let closed = resolve_spheres(a, b, &u, &n, &law);
+        let scale = path.impulse.norm();
+        assert!(
+            (closed.impulse - path.impulse).norm() <= 1e-12 * scale,
+            "{:?} against {:?}",
+            closed.impulse,
+            path.impulse
+        );
+        let slip = (u - n * un).norm();
+        let threshold = law.friction * (a + b) * (1.0 + law.restitution) * -un / a;
+        if (slip - threshold).abs() > 1e-9 * threshold {
+            assert_eq!(closed.stuck, path.stuck, "slip {slip} against {threshold}");
+            if closed.stuck { stuck += 1 } else { slid += 1 }
+        }
+        let energy_scale = 0.5 * u.norm_squared() / a;
+        assert!(closed.energy_change <= 1e-12 * energy_scale);
+    }
+    // Both regimes were exercised.
+    assert!(stuck > 200 && slid > 200, "{stuck} stuck, {slid} slid");
 }
 
 /// Orientation-averaged cross-section of capsules equals the mean

@@ -146,6 +146,52 @@ impl Impact {
     }
 }
 
+/// [`resolve`] for two spheres in contact at `r_1 = -R_1 n`, `r_2 = R_2 n`,
+/// in closed form. With both arms along the normal and isotropic inertia
+/// the collision matrix is `K = A I + B (I - n n)`, `A = 1/m_1 + 1/m_2`
+/// (`a`), `B = R_1^2/I_1 + R_2^2/I_2` (`b`): it couples neither the normal
+/// to the tangent plane nor the two tangent axes. So the slip keeps its
+/// direction, the normal velocity is `u_n + A p` whatever the friction, and
+/// Stronge's energetic restitution is Newton's: `P = (1 + e) |u_n| / A`.
+/// The contact slides through, `J_t = -mu P u_t / |u_t|`, unless its slip
+/// stops first, `|u_t| <= mu (A + B) P`, and then sticks, `J_t = -u_t / (A
+/// + B)` (for equal spheres `|u_t| <= 7/2 mu (1 + e) |u_n|`, Brach's and
+/// Walton's classical criterion). That is what Routh's path of
+/// [`resolve`] integrates to for this K (tested against it), without the
+/// path, the contact frame and the 3 x 3 products: `resolve` was 5 % of
+/// the Goldschmidt bed's bench (perf), and its collision stage went from
+/// 41-50 to 33-41 ns per bead at 2e-4 s, 70-71 to 57-59 at 4e-4 s (`cargo
+/// bench --bench dense_bed`, one thread).
+pub fn resolve_spheres(a: f64, b: f64, u0: &Vec3, n: &Vec3, law: &ImpactLaw) -> Impact {
+    let un0 = u0.dot(n);
+    // Not approaching (or NaN): no impulse.
+    if un0.is_nan() || un0 >= 0.0 {
+        return Impact::none();
+    }
+    let p = -(1.0 + law.restitution) * un0 / a;
+    let ut = u0 - un0 * n;
+    let kt = a + b;
+    let slip = ut.norm();
+    let stuck = slip <= law.friction * kt * p;
+    let jt = if stuck {
+        ut * (-1.0 / kt)
+    } else {
+        ut * (-law.friction * p / slip)
+    };
+    let j = n * p + jt;
+    // K J = A J + B J_t (J_t is normal to n).
+    let kj = j * a + jt * b;
+    Impact {
+        impulse: j,
+        normal_impulse: p,
+        stuck,
+        reversed: false,
+        energy_change: u0.dot(&j) + 0.5 * j.dot(&kj),
+        pieces: 1,
+        fallback: false,
+    }
+}
+
 /// Orthonormal tangent basis (t1, t2) of the plane normal to unit `n`.
 pub fn tangent_basis(n: &Vec3) -> (Vec3, Vec3) {
     // Branch-free construction (Duff et al., JCGT 6(1) 2017).

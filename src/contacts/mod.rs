@@ -79,6 +79,12 @@ impl BodyShape {
         1.0 / self.inv_mass
     }
 
+    /// A true sphere (not a stub cylinder, whose capsule is a sphere too
+    /// but whose inertia is not isotropic).
+    pub fn is_sphere(&self) -> bool {
+        self.cyl_half_len == 0.0
+    }
+
     /// Radius of the smallest sphere about the centroid holding the body.
     pub fn bounding_radius(&self) -> f64 {
         (self.cyl_half_len.powi(2) + self.radius.powi(2))

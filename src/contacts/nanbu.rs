@@ -57,7 +57,7 @@ use super::BodyShape;
 use super::geometry::{
     Capsule, excluded_surface_area, sample_sphere_contact, sample_surface_contact,
 };
-use super::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve};
+use super::impulse::{ContactBody, ImpactLaw, collision_matrix, resolve, resolve_spheres};
 use crate::error::{Error, Result};
 use crate::state::{Cloud, Quat, Vec3};
 use nalgebra::Matrix3;
@@ -732,18 +732,26 @@ fn impact_pair(
     law: &ImpactLaw,
     stats: &mut CollisionStats,
 ) {
-    let b1 = ContactBody {
-        inv_mass: sh1.inv_mass,
-        inv_inertia: ContactBody::world_inv_inertia(pair.rot1, &sh1.inv_inertia_body),
-        arm: c.arm1,
+    let imp = if sh1.is_sphere() && sh2.is_sphere() {
+        // Two spheres: the closed form (arms along the normal, isotropic
+        // inertia), not Routh's path.
+        let a = sh1.inv_mass + sh2.inv_mass;
+        let b = sh1.radius * sh1.radius * sh1.inv_inertia_body.x
+            + sh2.radius * sh2.radius * sh2.inv_inertia_body.x;
+        resolve_spheres(a, b, u, &c.normal, law)
+    } else {
+        let b1 = ContactBody {
+            inv_mass: sh1.inv_mass,
+            inv_inertia: ContactBody::world_inv_inertia(pair.rot1, &sh1.inv_inertia_body),
+            arm: c.arm1,
+        };
+        let b2 = ContactBody {
+            inv_mass: sh2.inv_mass,
+            inv_inertia: ContactBody::world_inv_inertia(pair.rot2, &sh2.inv_inertia_body),
+            arm: c.arm2,
+        };
+        resolve(&collision_matrix(&b1, &b2), u, &c.normal, law)
     };
-    let b2 = ContactBody {
-        inv_mass: sh2.inv_mass,
-        inv_inertia: ContactBody::world_inv_inertia(pair.rot2, &sh2.inv_inertia_body),
-        arm: c.arm2,
-    };
-    let k = collision_matrix(&b1, &b2);
-    let imp = resolve(&k, u, &c.normal, law);
     let j = imp.impulse;
     s1.vel += j * sh1.inv_mass;
     s2.vel -= j * sh2.inv_mass;
