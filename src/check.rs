@@ -256,7 +256,7 @@ pub fn run(case: &Path) -> Result<()> {
         );
     }
     if volume.is_some() && number_density_sigma > 0.0 {
-        // Kinetic theory: f = n sigma <g> per particle (physics.md), with the
+        // Kinetic theory: f = n sigma <g> per particle (Chapman & Cowling), with the
         // domain-mean number density and the mean cross-section of randomly
         // oriented pairs; <g> is set by the flow, so the rate is given per m/s.
         println!(

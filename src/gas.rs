@@ -163,7 +163,7 @@ pub enum Analytic {
         k: f64,
         epsilon: f64,
     },
-    /// Simple shear u = shear_rate * y * e_x (physics.md: Jeffery's check).
+    /// Simple shear u = shear_rate * y * e_x (the check of Jeffery's orbits, Proc. R. Soc. A 102, 161, 1922).
     SimpleShear { shear_rate: f64 },
 }
 

@@ -65,7 +65,7 @@ impl ParticleClass {
     pub fn mass(&self) -> f64 {
         self.density * self.volume()
     }
-    /// Solid cylinder: I_axial = m R^2 / 2 (physics.md, rigid bodies);
+    /// Solid cylinder: I_axial = m R^2 / 2 ;
     /// solid sphere: 2 m R^2 / 5.
     pub fn inertia_axial(&self) -> f64 {
         if self.is_sphere() {

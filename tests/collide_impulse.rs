@@ -1,6 +1,7 @@
 //! The impulse law: conservation, the sphere stick-slide threshold, energy
 //! never increasing over random bodies, and the contact sampling geometry.
 
+use cylflow::contacts::BodyShape;
 use cylflow::contacts::geometry::{
     Capsule, axis_gap, cross_section, excluded_surface_area, mean_cross_section,
     sample_sphere_contact, sample_surface_contact,
@@ -8,7 +9,7 @@ use cylflow::contacts::geometry::{
 use cylflow::contacts::impulse::{
     ContactBody, ImpactLaw, collision_matrix, resolve, resolve_spheres,
 };
-use cylflow::state::{Quat, Vec3};
+use cylflow::state::{ParticleClass, Quat, Vec3};
 use nalgebra::Matrix3;
 use rand::{RngExt, SeedableRng};
 use rand_distr::StandardNormal;
@@ -250,11 +251,12 @@ fn equal_spheres_stick_slide_threshold() {
     }
 }
 
-/// Two spheres' closed form (`resolve_spheres`) against Routh's path
-/// (`resolve`) for the same pair: 2000 random pairs of unequal spheres
-/// (masses 0.1-10, radii 0.1-1, rotated: their world inertia is isotropic
-/// whatever the rotation), random approach and slip, e in [0, 1], mu in
-/// [0, 1.5]. The impulses agree within 1e-12 of their size (the path
+/// Two spheres' closed form (`resolve_spheres`, with the collision stage's
+/// coefficients `BodyShape::sphere_pair`) against Routh's path (`resolve`,
+/// with the collision matrix of the pair's arms and world inertias) for
+/// the same pair: 2000 random pairs of unequal spheres (radii 0.1-1,
+/// densities 100-10000, rotated: their world inertia is isotropic whatever
+/// the rotation), random approach and slip, e in [0, 1], mu in [0, 1.5]. The impulses agree within 1e-12 of their size (the path
 /// integrates a K whose slip direction does not turn, so its pieces are
 /// exact; what is left is the rounding of its contact frame), and the two
 /// agree on sticking except within 1e-9 of the threshold, where rounding
@@ -265,11 +267,21 @@ fn sphere_closed_form_is_the_path_of_two_spheres() {
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(77);
     let (mut stuck, mut slid) = (0, 0);
     for _ in 0..2000 {
-        let (m1, m2) = (
-            10f64.powf(rng.random_range(-1.0..1.0)),
-            10f64.powf(rng.random_range(-1.0..1.0)),
-        );
-        let (r1, r2) = (rng.random_range(0.1..1.0), rng.random_range(0.1..1.0));
+        // Two sphere classes as the collision stage sees them (BodyShape),
+        // densities 0.1-10 times 1000 kg/m3.
+        let mut shape = || {
+            let class = ParticleClass {
+                name: "bead".into(),
+                length: 0.0,
+                diameter: rng.random_range(0.2..2.0),
+                density: 1000.0 * 10f64.powf(rng.random_range(-1.0..1.0)),
+                n_elements: 1,
+            };
+            BodyShape::of(&class)
+        };
+        let (s1, s2) = (shape(), shape());
+        let (m1, m2) = (s1.mass(), s2.mass());
+        let (r1, r2) = (s1.radius, s2.radius);
         let n = normal3(&mut rng).normalize();
         let rot = |rng: &mut Xoshiro256PlusPlus| {
             Quat::from_scaled_axis(normal3(rng) * rng.random_range(0.0..3.0))
@@ -289,8 +301,8 @@ fn sphere_closed_form_is_the_path_of_two_spheres() {
         };
         let k = collision_matrix(&b1.contact(), &b2.contact());
         let path = resolve(&k, &u, &n, &law);
-        let a = 1.0 / m1 + 1.0 / m2;
-        let b = r1 * r1 / b1.inertia_body.x + r2 * r2 / b2.inertia_body.x;
+        // The collision stage's coefficients of the pair.
+        let (a, b) = s1.sphere_pair(&s2);
         let closed = resolve_spheres(a, b, &u, &n, &law);
         let scale = path.impulse.norm();
         assert!(

@@ -110,7 +110,7 @@ fn fit(x: &[f64], y: &[f64]) -> (f64, f64, f64) {
 }
 
 /// Hard-sphere collision frequency per particle n sigma <g>, <g> = 4 sqrt(T/pi)
-/// (physics.md), with n = (N - 1)/V the density of the other particles:
+/// (kinetic theory of hard spheres), with n = (N - 1)/V the density of the other particles:
 /// for uniform positions the expected number of partners in a particle's
 /// collision cell is (N - 1) V_cell / V. Checked at a small step and at a
 /// step 40 times the collision time (automatic sub-cycling).

@@ -1,6 +1,6 @@
 //! A rod in simple shear u = gamma_dot y e_x with isotropic element drag is a
 //! needle (Jeffery's B = 1): its in-plane angle phi from the flow direction
-//! obeys cot(phi(t)) = cot(phi_0) + gamma_dot t (physics.md).
+//! obeys cot(phi(t)) = cot(phi_0) + gamma_dot t (Jeffery 1922).
 
 use cylflow::dynamics::{advance, quat_from_euler};
 use cylflow::physics::{

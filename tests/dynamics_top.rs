@@ -1,6 +1,6 @@
 //! Torque-free symmetric top through `dynamics::advance`: constant nutation,
-//! precession rate |L|/I_1 and spin rate omega_3 (I_1 - I_3)/I_1 (physics.md,
-//! rigid bodies), energy and angular momentum conserved.
+//! precession rate |L|/I_1 and spin rate omega_3 (I_1 - I_3)/I_1 (Euler's
+//! equations of a symmetric top), energy and angular momentum conserved.
 
 use cylflow::dynamics::{advance, euler_angles, quat_from_euler};
 use cylflow::physics::{ForceSettings, ForceWorkspace, GasSample, compute_forces};
@@ -86,8 +86,7 @@ fn torque_free_symmetric_top() {
 }
 
 /// A spinning sphere in still gas: its angular velocity decays as
-/// `exp(-C t / I)`, `C = pi mu d^3` (the Stokes rotlet, 8 pi mu R^3;
-/// physics.md, rigid bodies) and `I = m d^2 / 10`, about its axis of spin:
+/// `exp(-C t / I)`, `C = pi mu d^3` (the Stokes rotlet, 8 pi mu R^3) and `I = m d^2 / 10`, about its axis of spin:
 /// each step multiplies the world spin by `e^-x`, `x = C dt / I`, at any
 /// step (a sphere's rotation is a linear equation with constant
 /// coefficients in any frame, and its step is that equation's exponential,

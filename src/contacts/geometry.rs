@@ -20,7 +20,8 @@
 //! `sigma = |p_1 x p_2| + 2 rho (|p_1| + |p_2|) + pi rho^2`,
 //! `p_k = l_k (a_k - (a_k.g^) g^)`. Averaged over random orientations it equals
 //! the mean cross-section of convex bodies `(S_1 + S_2)/4 + M_1 M_2/(8 pi)`
-//! (physics.md; S = 2 pi R l + 4 pi R^2, M = pi l + 4 pi R for a capsule),
+//! (Cauchy's mean projection of the pair's Minkowski sum; S = 2 pi R l +
+//! 4 pi R^2, M = pi l + 4 pi R for a capsule),
 //! which the unit tests check; for spheres it is `pi (R_1 + R_2)^2`.
 //!
 //! Sampling: contacts occur on the surface of the excluded body at the rate
@@ -61,7 +62,8 @@ pub fn cross_section(c1: &Capsule, c2: &Capsule, g_hat: &Vec3) -> f64 {
 }
 
 /// Mean cross-section of two randomly oriented convex bodies,
-/// `(S_1 + S_2)/4 + M_1 M_2 / (8 pi)` (physics.md), for capsules.
+/// `(S_1 + S_2)/4 + M_1 M_2 / (8 pi)` (Cauchy's mean projection of the
+/// pair's Minkowski sum), for capsules.
 pub fn mean_cross_section(half_len1: f64, r1: f64, half_len2: f64, r2: f64) -> f64 {
     let s = |h: f64, r: f64| 2.0 * PI * r * (2.0 * h) + 4.0 * PI * r * r;
     let m = |h: f64, r: f64| PI * (2.0 * h) + 4.0 * PI * r;

@@ -1,7 +1,8 @@
 //! Rigid impact with restitution and Coulomb friction at one contact point.
 //!
-//! Model (one function for particle-particle and particle-wall impacts; a
-//! wall is a body of infinite mass, i.e. zero inverse mass and inertia):
+//! Model (one law for particle-particle and particle-wall impacts; a wall
+//! is a body of infinite mass, i.e. zero inverse mass and inertia; two
+//! spheres take its closed form, [`resolve_spheres`]):
 //!
 //! - Impulse `J` on body 1 (`-J` on body 2) at contact point `p`, arms
 //!   `r_a = p - x_a`, unit normal `n` from body 2 to body 1, contact velocity
@@ -9,7 +10,7 @@
 //!   `dv_1 = J/m_1`, `dw_1 = I_1^-1 (r_1 x J)` with the world-frame inertia
 //!   `I = R I_body R^T`, so that `du = K J` with the collision matrix
 //!   `K = (1/m_1 + 1/m_2) Id - [r_1]x I_1^-1 [r_1]x - [r_2]x I_2^-1 [r_2]x`
-//!   (symmetric positive definite; physics.md, Collisions).
+//!   (symmetric positive definite).
 //! - The impact is integrated in the normal impulse `p` (Routh's method in
 //!   its analytic form, Stronge, "Impact Mechanics", CUP 2000, ch. 5):
 //!   `dJ/dp = n + dJ_t/dp`, with `dJ_t/dp = -mu s` while the contact slips
@@ -103,7 +104,7 @@ fn skew(r: &Vec3) -> Matrix3<f64> {
     Matrix3::new(0.0, -r.z, r.y, r.z, 0.0, -r.x, -r.y, r.x, 0.0)
 }
 
-/// Collision matrix K (du = K J), physics.md.
+/// Collision matrix K (du = K J), module docs.
 pub fn collision_matrix(b1: &ContactBody, b2: &ContactBody) -> Matrix3<f64> {
     let s1 = skew(&b1.arm);
     let s2 = skew(&b2.arm);
@@ -172,11 +173,15 @@ pub fn resolve_spheres(a: f64, b: f64, u0: &Vec3, n: &Vec3, law: &ImpactLaw) -> 
     let ut = u0 - un0 * n;
     let kt = a + b;
     let slip = ut.norm();
-    let stuck = slip <= law.friction * kt * p;
+    // Sticks if friction stops the slip within the impulse (as the path,
+    // never without friction); slides through otherwise.
+    let stuck = law.friction > 0.0 && slip <= law.friction * kt * p;
     let jt = if stuck {
         ut * (-1.0 / kt)
-    } else {
+    } else if slip > 0.0 {
         ut * (-law.friction * p / slip)
+    } else {
+        Vec3::zeros()
     };
     let j = n * p + jt;
     // K J = A J + B J_t (J_t is normal to n).
@@ -187,7 +192,8 @@ pub fn resolve_spheres(a: f64, b: f64, u0: &Vec3, n: &Vec3, law: &ImpactLaw) -> 
         stuck,
         reversed: false,
         energy_change: u0.dot(&j) + 0.5 * j.dot(&kj),
-        pieces: 1,
+        // The path's straight pieces: slip, then stick if it stops.
+        pieces: 1 + u32::from(stuck),
         fallback: false,
     }
 }

@@ -85,6 +85,16 @@ impl BodyShape {
         self.cyl_half_len == 0.0
     }
 
+    /// The collision matrix of two spheres in contact along their centres'
+    /// line, `K = A I + B (I - n n)`, as `(A, B)`: `A = 1/m_1 + 1/m_2`, `B
+    /// = R_1^2/I_1 + R_2^2/I_2` (each arm `R n` gives `-[r]x I^-1 [r]x =
+    /// (R^2/I) (I - n n)` with isotropic inertia), for
+    /// [`impulse::resolve_spheres`].
+    pub fn sphere_pair(&self, other: &BodyShape) -> (f64, f64) {
+        let bend = |s: &BodyShape| s.radius * s.radius * s.inv_inertia_body.x;
+        (self.inv_mass + other.inv_mass, bend(self) + bend(other))
+    }
+
     /// Radius of the smallest sphere about the centroid holding the body.
     pub fn bounding_radius(&self) -> f64 {
         (self.cyl_half_len.powi(2) + self.radius.powi(2))

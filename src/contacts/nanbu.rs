@@ -1,6 +1,6 @@
 //! Stochastic pairing: the modified Nanbu method with pairwise updates
 //! (Babovsky 1986, "On a simulation scheme for the Boltzmann equation",
-//! Math. Methods Appl. Sci. 8, 223; physics.md, Collisions).
+//! Math. Methods Appl. Sci. 8, 223).
 //!
 //! In each collision cell with N particles of weight W (real particles per
 //! simulated particle, 1 for DEM) in volume V, the particles are shuffled
@@ -735,9 +735,12 @@ fn impact_pair(
     let imp = if sh1.is_sphere() && sh2.is_sphere() {
         // Two spheres: the closed form (arms along the normal, isotropic
         // inertia), not Routh's path.
-        let a = sh1.inv_mass + sh2.inv_mass;
-        let b = sh1.radius * sh1.radius * sh1.inv_inertia_body.x
-            + sh2.radius * sh2.radius * sh2.inv_inertia_body.x;
+        debug_assert!(
+            (c.arm1 + c.normal * sh1.radius).norm() <= 1e-9 * sh1.radius
+                && (c.arm2 - c.normal * sh2.radius).norm() <= 1e-9 * sh2.radius,
+            "sphere contact arms off the normal"
+        );
+        let (a, b) = sh1.sphere_pair(sh2);
         resolve_spheres(a, b, u, &c.normal, law)
     } else {
         let b1 = ContactBody {

@@ -1,4 +1,4 @@
-//! Two-way k-epsilon sources from the particles (physics.md, Turbulence):
+//! Two-way k-epsilon sources from the particles:
 //!
 //! `S_k = <u'_i S_ui>`: the correlation of the fluctuating gas velocity with
 //! the particle momentum source. With the force on the gas from element e
@@ -11,8 +11,8 @@
 //! term that averages out: particles that do not follow the eddies damp the
 //! turbulence (S_k < 0), the classical result (e.g. Squires & Eaton 1990).
 //!
-//! `S_eps = C_eps3 (eps/k) S_k`. C_eps3 is reported between about 1.0 and 1.9
-//! (physics.md); Elghobashi & Abou-Arab (Phys. Fluids 26, 931, 1983) used
+//! `S_eps = C_eps3 (eps/k) S_k`. C_eps3 is reported between about 1.0 and 1.9;
+//! Elghobashi & Abou-Arab (Phys. Fluids 26, 931, 1983) used
 //! 1.2, and 1.87 is the value quoted from Squires & Eaton's DNS-based
 //! calibration (1992) in reviews of turbulence modulation; we default to
 //! 1.87 as the brief suggests and keep it configurable

@@ -1,6 +1,5 @@
 //! `turbulentDispersion EddyInteraction;`: the eddy interaction model of
-//! Gosman & Ioannides (AIAA paper 81-0323, 1981; J. Energy 7, 482, 1983), as
-//! in physics.md.
+//! Gosman & Ioannides (AIAA paper 81-0323, 1981; J. Energy 7, 482, 1983).
 //!
 //! A particle stays in one eddy for the interaction time t_int and sees a
 //! constant u' = zeta sqrt(2k/3) (zeta standard normal per component, drawn

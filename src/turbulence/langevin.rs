@@ -6,7 +6,7 @@
 //! stationary variance `sigma^2 = C0 eps T_L / 2`. Requiring sigma^2 = 2k/3
 //! (isotropy) gives `T_L = 4/(3 C0) k/eps`. With the Kolmogorov constant of
 //! the Lagrangian structure function C0 ~ 6 (Sawford 1991; Pope 2002) this is
-//! C_T = 4/18 = 0.222, inside the range 0.15..0.3 of physics.md; our default
+//! C_T = 4/18 = 0.222, inside the range 0.15..0.3 used for it in the literature; our default
 //! `c_t = 2/9`.
 //!
 //! Update, exact for the OU process over any dt (no time-step restriction):
