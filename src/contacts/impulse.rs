@@ -155,9 +155,9 @@ impl Impact {
 /// direction, the normal velocity is `u_n + A p` whatever the friction, and
 /// Stronge's energetic restitution is Newton's: `P = (1 + e) |u_n| / A`.
 /// The contact slides through, `J_t = -mu P u_t / |u_t|`, unless its slip
-/// stops first, `|u_t| <= mu (A + B) P`, and then sticks, `J_t = -u_t / (A
-/// + B)` (for equal spheres `|u_t| <= 7/2 mu (1 + e) |u_n|`, Brach's and
-/// Walton's classical criterion). That is what Routh's path of
+/// stops first, `|u_t| <= mu (A + B) P`, and then sticks,
+/// `J_t = -u_t / (A + B)` (for equal spheres the classical criterion
+/// `|u_t| <= 7/2 mu (1 + e) |u_n|`). That is what Routh's path of
 /// [`resolve`] integrates to for this K (tested against it), without the
 /// path, the contact frame and the 3 x 3 products: `resolve` was 5 % of
 /// the Goldschmidt bed's bench (perf), and its collision stage went from
