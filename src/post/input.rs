@@ -95,12 +95,15 @@ fn time_directory(case: &Path, pvd: &Path, time: f64, file: &str) -> Result<Path
     })
 }
 
-/// The cylinders of one particle file: centroid, unit axis and velocity.
+/// The particles of one particle file: centroid, unit axis, velocity and
+/// length (0 for a sphere, whose axis is no direction of its body: the
+/// engine leaves a sphere's orientation as injected).
 #[derive(Clone, Debug, Default)]
 pub struct Particles {
     pub pos: Vec<Vec3>,
     pub axis: Vec<Vec3>,
     pub vel: Vec<Vec3>,
+    pub length: Vec<f64>,
 }
 
 impl Particles {
@@ -113,7 +116,7 @@ impl Particles {
 }
 
 /// Reads a `.vtp` written by [`crate::output::vtp`]: the points and the
-/// point data `axis` and `velocity`.
+/// point data `axis`, `velocity` and `length`.
 pub fn read_particles(path: &Path) -> Result<Particles> {
     let bad = |entry: &str, m: String| Error::input(path, entry, m);
     let vtk = vtkio::Vtk::import(path)
@@ -155,9 +158,23 @@ pub fn read_particles(path: &Path) -> Result<Particles> {
             find("velocity").ok_or_else(|| missing("velocity"))?,
             n,
         )?;
+        let length: Vec<f64> = find("length")
+            .ok_or_else(|| missing("length"))?
+            .cast_into()
+            .ok_or_else(|| bad("PointData.length", "expected numbers".into()))?;
+        if length.len() != n {
+            return Err(bad(
+                "PointData.length",
+                format!(
+                    "has {} values, expected one per point for {n} points",
+                    length.len()
+                ),
+            ));
+        }
         out.pos.extend(pos);
         out.axis.extend(axis);
         out.vel.extend(vel);
+        out.length.extend(length);
     }
     Ok(out)
 }

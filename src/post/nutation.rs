@@ -62,9 +62,14 @@ impl Nutation {
         }
     }
 
-    /// Adds the cylinders of one written time to every band holding them.
+    /// Adds the cylinders of one written time to every band holding them
+    /// (not its spheres: a sphere has no axis, and the one in its file is
+    /// the orientation it was injected with).
     pub fn add(&mut self, bands: &[Band], parts: &Particles) {
         for i in 0..parts.len() {
+            if parts.length.get(i) == Some(&0.0) {
+                continue;
+            }
             let theta = nutation_deg(&parts.axis[i]);
             if !theta.is_finite() {
                 continue;
@@ -136,4 +141,40 @@ pub fn csv(bands: &[Band], n: &Nutation) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::Aabb;
+    use crate::post::geometry::{BandSpec, bands};
+
+    /// Spheres do not enter the nutation counts, cylinders do: three
+    /// cylinders at 5, 45 and 85 degrees and two spheres along z (which
+    /// would be two more in the first bin).
+    #[test]
+    fn spheres_have_no_nutation() {
+        let bbox = Aabb {
+            min: Vec3::zeros(),
+            max: Vec3::new(1.0, 1.0, 1.0),
+        };
+        let bands = bands(&BandSpec::Equal(1), &bbox).unwrap();
+        let tilt = |deg: f64| {
+            let t = f64::to_radians(deg);
+            Vec3::new(t.sin(), 0.0, t.cos())
+        };
+        let parts = Particles {
+            pos: vec![Vec3::repeat(0.5); 5],
+            axis: vec![tilt(5.0), Vec3::z(), tilt(45.0), Vec3::z(), tilt(85.0)],
+            vel: vec![Vec3::z(); 5],
+            length: vec![0.008, 0.0, 0.008, 0.0, 0.008],
+        };
+        let mut n = Nutation::new(bands.len());
+        n.add(&bands, &parts);
+        let all = bands.len() - 1;
+        assert_eq!(n.count(all, 2), 3);
+        let mut want = [0; N_BINS];
+        (want[0], want[4], want[8]) = (1, 1, 1);
+        assert_eq!(n.bins(all, 2), want);
+    }
 }
