@@ -50,7 +50,7 @@ impl BodyShape {
     /// Shape of a class (a sphere if `length == 0`, see the module doc).
     pub fn of(class: &ParticleClass) -> Self {
         let r = class.radius();
-        if class.length == 0.0 {
+        if class.is_sphere() {
             let m = class.density * std::f64::consts::PI * class.diameter.powi(3) / 6.0;
             let i = 0.4 * m * r * r;
             BodyShape {

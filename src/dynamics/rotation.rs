@@ -258,12 +258,7 @@ pub fn sphere_step_lanes<const N: usize>(
 ) -> V3<N> {
     let g = inv_inertia * dt;
     let g = g * phi1_lanes(c * g);
-    let t_b = q0.inverse_rotate(torque);
-    V3::new(
-        omega_b.x + g * t_b.x,
-        omega_b.y + g * t_b.y,
-        omega_b.z + g * t_b.z,
-    )
+    *omega_b + q0.inverse_rotate(torque).scale(g)
 }
 
 #[cfg(test)]

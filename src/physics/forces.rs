@@ -14,6 +14,36 @@ use wide::f64x2;
 
 pub(super) const THIRD: f64 = 1.0 / 3.0;
 
+/// A gas sample the correlations can take: 0 < alpha <= 1, rho > 0, mu > 0.
+#[inline(always)]
+fn gas_in_range(alpha: f64, rho: f64, mu: f64) -> bool {
+    alpha > 0.0 && alpha <= 1.0 && rho > 0.0 && mu > 0.0
+}
+
+/// The error of a gas sample outside [`gas_in_range`] at element `elem`
+/// of particle `id`.
+#[cold]
+fn bad_gas(id: u64, elem: usize, alpha: f64, rho: f64, mu: f64) -> Error {
+    Error::Runtime(format!(
+        "particle {id} element {elem}: gas sample alpha = {alpha}, rho = {rho}, mu = {mu}; \
+         expected 0 < alpha <= 1, rho > 0, mu > 0"
+    ))
+}
+
+/// `Ok` for a finite force and torque of particle `id`, else the error
+/// naming the terms that can overflow.
+#[inline(always)]
+pub(super) fn check_finite(id: u64, f: &Vec3, t: &Vec3) -> Result<()> {
+    if f.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite()) {
+        return Ok(());
+    }
+    Err(Error::Runtime(format!(
+        "particle {id}: non-finite hydrodynamic force or torque (force {f:?}, torque {t:?}): \
+         the drag, pressure-gradient or gravity term overflowed; check the gas fields at \
+         its elements (U, p) and its class's size and density"
+    )))
+}
+
 /// Particles per sequential leaf of the parallel split (~70 us of work:
 /// smaller leaves cost more in waking threads than they share, step_best
 /// bench, 1e4 cylinders on 2 threads).
@@ -338,7 +368,7 @@ fn particle<G: GasAt>(
             let gb = ctx
                 .gas
                 .at(g0 + jb, p.elem_cell[e0 + jb], &p.elem_pos[e0 + jb]);
-            let ok = |g: &GasSample| g.alpha > 0.0 && g.alpha <= 1.0 && g.rho > 0.0 && g.mu > 0.0;
+            let ok = |g: &GasSample| gas_in_range(g.alpha, g.rho, g.mu);
             bad |= !(ok(&ga) & ok(&gb));
             gas.set_pair(k, &ga, &gb);
             (u[k], u[k + 1]) = (ga.u, gb.u);
@@ -360,20 +390,15 @@ fn particle<G: GasAt>(
         }
         if bad {
             let k = (0..m)
-                .find(|&k| {
-                    let (al, r, mu) = (gas.alpha[k], gas.rho[k], gas.mu[k]);
-                    !(al > 0.0 && al <= 1.0 && r > 0.0 && mu > 0.0)
-                })
+                .find(|&k| !gas_in_range(gas.alpha[k], gas.rho[k], gas.mu[k]))
                 .unwrap_or(0);
-            return Err(Error::Runtime(format!(
-                "particle {} element {}: gas sample alpha = {}, rho = {}, mu = {}; \
-                 expected 0 < alpha <= 1, rho > 0, mu > 0",
+            return Err(bad_gas(
                 p.id[i],
                 base + k,
                 gas.alpha[k],
                 gas.rho[k],
-                gas.mu[k]
-            )));
+                gas.mu[k],
+            ));
         }
         let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
         // Element drag kt w + (kp - kt)(w . a) a, the pressure part, and the
@@ -603,13 +628,7 @@ pub(super) fn finish<G: GasAt>(
         c_t += deficit;
         c_a = c_ax;
     }
-    if !(f.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite())) {
-        return Err(Error::Runtime(format!(
-            "particle {id}: non-finite hydrodynamic force or torque (force {f:?}, torque {t:?}): \
-             the drag, pressure-gradient or gravity term overflowed; check the gas fields at \
-             its elements (U, p) and its class's size and density"
-        )));
-    }
+    check_finite(id, &f, &t)?;
     Ok((
         f,
         t,
@@ -662,8 +681,7 @@ fn singles<G: GasAt>(
             a[j] = crate::state::axis(&q);
             om[j] = q * p.omega[k0 + j];
             g[h] = ctx.gas.at(g0, p.elem_cell[e0], &p.elem_pos[e0]);
-            let ok = g[h].alpha > 0.0 && g[h].alpha <= 1.0 && g[h].rho > 0.0 && g[h].mu > 0.0;
-            if !ok && bad.is_none() {
+            if !gas_in_range(g[h].alpha, g[h].rho, g[h].mu) && bad.is_none() {
                 bad = Some((j, g[h]));
             }
         }
@@ -687,14 +705,7 @@ fn singles<G: GasAt>(
         wn[k..k + 2].copy_from_slice(&n.to_array());
     }
     if let Some((j, g)) = bad {
-        return Err(Error::Runtime(format!(
-            "particle {} element 0: gas sample alpha = {}, rho = {}, mu = {}; \
-             expected 0 < alpha <= 1, rho > 0, mu > 0",
-            p.id[k0 + j],
-            g.alpha,
-            g.rho,
-            g.mu
-        )));
+        return Err(bad_gas(p.id[k0 + j], 0, g.alpha, g.rho, g.mu));
     }
     let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
     let (kp, kt) = element_coefficients(&res, inv_n, iso);
@@ -801,8 +812,7 @@ fn spheres<G: GasAt>(
             om[j] = p.q[i] * p.omega[i];
             v[h] = p.vel[i];
             g[h] = ctx.gas.at(g0, p.elem_cell[e0], &p.elem_pos[e0]);
-            let ok = g[h].alpha > 0.0 && g[h].alpha <= 1.0 && g[h].rho > 0.0 && g[h].mu > 0.0;
-            if !ok && bad.is_none() {
+            if !gas_in_range(g[h].alpha, g[h].rho, g[h].mu) && bad.is_none() {
                 bad = Some((i, g[h]));
             }
         }
@@ -819,11 +829,7 @@ fn spheres<G: GasAt>(
         wn[k..k + 2].copy_from_slice(&n.to_array());
     }
     if let Some((i, g)) = bad {
-        return Err(Error::Runtime(format!(
-            "particle {} element 0: gas sample alpha = {}, rho = {}, mu = {}; \
-             expected 0 < alpha <= 1, rho > 0, mu > 0",
-            p.id[i], g.alpha, g.rho, g.mu
-        )));
+        return Err(bad_gas(p.id[i], 0, g.alpha, g.rho, g.mu));
     }
     let res = drag::resistance_lanes(s.drag_model, cc, &gas, wn);
     let (force, torque, lin) = out;
@@ -850,15 +856,7 @@ fn spheres<G: GasAt>(
             0.0
         };
         let t = -c * om[k];
-        let i = k0 + k;
-        if !(f.iter().all(|x| x.is_finite()) && t.iter().all(|x| x.is_finite())) {
-            return Err(Error::Runtime(format!(
-                "particle {}: non-finite hydrodynamic force or torque (force {f:?}, torque \
-                 {t:?}): the drag, pressure-gradient or gravity term overflowed; check the gas \
-                 fields at its elements (U, p) and its class's size and density",
-                p.id[i]
-            )));
-        }
+        check_finite(p.id[k0 + k], &f, &t)?;
         let l = 1.0 + res.dlog[k];
         force[k] = f;
         torque[k] = t;

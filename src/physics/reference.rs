@@ -32,7 +32,7 @@
 //! perp_Stokes` about every axis ([`sphere_forces`]).
 
 use super::drag::{self, ClassConstants, GasState};
-use super::forces::{ForceCtx, GasAt, Sums, THIRD, finish, pitching_torque_of};
+use super::forces::{ForceCtx, GasAt, Sums, THIRD, check_finite, finish, pitching_torque_of};
 use super::pitching_torque::PitchingTorqueModel;
 use super::{ElementBeta, ElementDrag, ForceSettings, Linearisation};
 use crate::error::Result;
@@ -195,13 +195,7 @@ fn sphere_forces<G: GasAt>(
     };
     let omega = cloud.q[i] * cloud.omega[i];
     let (force, torque) = (f + cc.mass * gravity, -c * omega);
-    if !(force.iter().all(|x| x.is_finite()) && torque.iter().all(|x| x.is_finite())) {
-        return Err(crate::error::Error::Runtime(format!(
-            "particle {}: non-finite hydrodynamic force or torque (force {force:?}, torque \
-             {torque:?})",
-            cloud.id[i]
-        )));
-    }
+    check_finite(cloud.id[i], &force, &torque)?;
     let l = 1.0 + res.dlog;
     Ok(ParticleForces {
         force,
