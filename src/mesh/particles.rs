@@ -31,9 +31,21 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
         b.cell[k] = centroid_cell;
         lost += usize::from(centroid_cell == u32::MAX);
         let (cl, range) = class_and_elements(classes, &b, k)?;
-        let a = crate::state::axis(&b.q[k]);
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
+        if cl.n_elements == 1 && s0 == 0.0 {
+            // One element at the centroid (a sphere, a one-element
+            // cylinder): its position is the centroid's (x + 0 a is x) and
+            // so is its cell. The second locate would take the same hint
+            // (the element's last cell, which this keeps the centroid's)
+            // and give the same answer (a cell's anchor ball serves any
+            // point in it, `Mesh::locate_anchored`): half of this stage's
+            // work for a bed of beads.
+            b.elem_pos[range.start] = x;
+            b.elem_cell[range.start] = centroid_cell;
+            continue;
+        }
+        let a = crate::state::axis(&b.q[k]);
         let ecs = &mut b.elem_cell[range.clone()];
         let eas = &mut b.elem_anchor[range.clone()];
         let eps = &mut b.elem_pos[range];
