@@ -97,6 +97,15 @@ impl Coefficients {
         }
     }
 
+    /// The same resistance end-on and broadside (a sphere): the split of
+    /// [`split`] is then exactly (1, 1), which computing it would give only
+    /// to within an ulp, for a square root and a division per element (in
+    /// a bed of beads, a tenth of the force stage).
+    #[inline(always)]
+    pub fn is_isotropic(&self) -> bool {
+        self.a_par == self.a_perp && self.c_par == self.c_perp
+    }
+
     /// `(C_D Re)` end-on and broadside, and their `d ln / d ln Re`.
     #[inline(always)]
     fn cd_re(&self, re: f64) -> (f64, f64, f64, f64) {
@@ -130,6 +139,9 @@ pub fn resistance(c: &Coefficients, d_v: f64, gas: &GasState, w: f64) -> Resista
 /// ratio of the end-on to broadside Hoelzer-Sommerfeld resistances at `re`.
 #[inline(always)]
 pub fn split(c: &Coefficients, re: f64) -> (f64, f64) {
+    if c.is_isotropic() {
+        return (1.0, 1.0);
+    }
     let (r_par, r_perp, _, _) = c.cd_re(re);
     let norm = 3.0 / (r_par + 2.0 * r_perp);
     (r_par * norm, r_perp * norm)
@@ -140,6 +152,9 @@ pub fn split(c: &Coefficients, re: f64) -> (f64, f64) {
 #[inline(always)]
 pub fn split_pair(c: &Coefficients, re: wide::f64x2) -> (wide::f64x2, wide::f64x2) {
     use wide::f64x2;
+    if c.is_isotropic() {
+        return (f64x2::splat(1.0), f64x2::splat(1.0));
+    }
     let sr = re.sqrt();
     let b_sr = f64x2::splat(c.b) * sr;
     let r_par = f64x2::splat(c.a_par) + b_sr + f64x2::splat(c.c_par) * re;
