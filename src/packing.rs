@@ -180,6 +180,18 @@ struct CellFace {
     inv_h: f64,
 }
 
+/// A stress face of a cell as the shares see it (`Packing::shares`): the
+/// cell's [`CellFace`]s that are stress faces, in the same order, with only
+/// what the shares read.
+#[derive(Clone, Copy, Debug)]
+struct ShareFace {
+    /// Outward unit normal (from the cell) and `n . face centre`.
+    n: Vec3,
+    offset: f64,
+    /// The cell across it.
+    nb: u32,
+}
+
 /// The parts of an element's volume across its cell's faces (see
 /// [`Packing::update_fields`]).
 #[derive(Clone, Copy, Debug, Default)]
@@ -260,6 +272,12 @@ pub struct Packing {
     cell_faces: Vec<CellFace>,
     /// `cell_start[c] .. cell_start[c + 1]` indexes `cell_faces` for cell c.
     cell_start: Vec<u32>,
+    /// The stress faces of each cell, `share_start[c] .. share_start[c + 1]`:
+    /// the shares' loop over a cell's faces without the walls, plates and
+    /// open faces, and in 40 bytes a face instead of 56 (in the dense bed,
+    /// where every cell has two walls, the shares were half the stage).
+    share_faces: Vec<ShareFace>,
+    share_start: Vec<u32>,
     /// The mesh's extent along gravity (m) and |g| (m/s2), for the cap.
     height: f64,
     g: f64,
@@ -419,6 +437,18 @@ impl Packing {
             }
             cell_start.push(cell_faces.len() as u32);
         }
+        let mut share_faces = Vec::with_capacity(cell_faces.len());
+        let mut share_start = Vec::with_capacity(n + 1);
+        share_start.push(0);
+        for c in 0..n {
+            let cfs = &cell_faces[cell_start[c] as usize..cell_start[c + 1] as usize];
+            share_faces.extend(cfs.iter().filter(|f| f.face != NONE).map(|f| ShareFace {
+                n: f.n,
+                offset: f.offset,
+                nb: f.nb,
+            }));
+            share_start.push(share_faces.len() as u32);
+        }
         let linear = (0..n)
             .map(|c| {
                 let cfs = &cell_faces[cell_start[c] as usize..cell_start[c + 1] as usize];
@@ -449,6 +479,8 @@ impl Packing {
             walls,
             cell_faces,
             cell_start,
+            share_faces,
+            share_start,
             height,
             g,
             theta_cap: model.close_packing(),
@@ -642,14 +674,15 @@ impl Packing {
     /// gas fraction sent to the gas solver is the paper's counting.
     #[inline]
     fn shares(&self, c: usize, x: &Vec3, reach: f64) -> Shares {
-        let faces = &self.cell_faces[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+        let faces =
+            &self.share_faces[self.share_start[c] as usize..self.share_start[c + 1] as usize];
         let mut s = Shares::default();
         let mut keep = 1.0f64;
         for f in faces {
             // (At most MAX_SHARES faces: more cannot be within reach at once
             // on a hex; a further one's share stays in c.)
-            if f.face == NONE || s.n as usize == MAX_SHARES {
-                continue;
+            if s.n as usize == MAX_SHARES {
+                break;
             }
             let delta = f.offset - f.n.dot(x);
             if delta < reach {
