@@ -16,10 +16,14 @@ use crate::physics::{ForceSettings, ForceWorkspace, GasSample};
 use crate::state::{Cloud, Vec3};
 use crate::turbulence::Dispersion;
 
-/// A particle-only plane as a wall polygon: the square in the plane, centred
-/// on the point nearest the mesh centre, whose side is twice the mesh's
-/// diagonal, so that it spans any cross-section of the mesh. Its outward
-/// normal points away from the particles.
+/// A particle-only plane as a wall polygon: the plane's section of the
+/// mesh's bounding box grown by a tenth of its diagonal on every side, so
+/// that it spans any cross-section of the mesh and its edges lie beyond the
+/// reach of any particle in it. Its outward normal points away from the
+/// particles. (The square of twice the diagonal it was clipped from, kept
+/// whole, stretched the wall index over the whole square: 172 x 172 x 82
+/// index cells for the 15 x 150 x 450 mm Goldschmidt box instead of its own
+/// few thousand, 0.12 s of each run's start.)
 fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPolygon {
     let (lo, hi) = m.points().iter().fold(
         (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
@@ -36,14 +40,48 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPoly
     };
     let t1 = n.cross(&e).normalize();
     let t2 = n.cross(&t1);
+    let square: Vec<Vec3> = [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
+        .iter()
+        .map(|&(a, b)| centre + half * (a * t1 + b * t2))
+        .collect();
+    let grow = 0.1 * half;
+    let vertices = clip_to_box(square, &(lo.add_scalar(-grow)), &(hi.add_scalar(grow)));
     crate::contacts::walls::WallPolygon {
-        vertices: [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
-            .iter()
-            .map(|&(a, b)| centre + half * (a * t1 + b * t2))
-            .collect(),
+        vertices,
         centre,
         normal_out: -n,
     }
+}
+
+/// The convex polygon `poly` clipped to the box `lo..hi`, one face plane of
+/// the box after the other (Sutherland & Hodgman, Comm. ACM 17 (1974) 32).
+/// The plate's square spans the box, so its section is never empty.
+fn clip_to_box(mut poly: Vec<Vec3>, lo: &Vec3, hi: &Vec3) -> Vec<Vec3> {
+    for k in 0..3 {
+        for (bound, keep_below) in [(lo[k], false), (hi[k], true)] {
+            // Signed distance inside the plane x_k = bound.
+            let inside = |v: &Vec3| {
+                if keep_below {
+                    bound - v[k]
+                } else {
+                    v[k] - bound
+                }
+            };
+            let mut out = Vec::with_capacity(poly.len() + 1);
+            for (j, a) in poly.iter().enumerate() {
+                let b = &poly[(j + 1) % poly.len()];
+                let (da, db) = (inside(a), inside(b));
+                if da >= 0.0 {
+                    out.push(*a);
+                }
+                if (da >= 0.0) != (db >= 0.0) {
+                    out.push(a + (b - a) * (da / (da - db)));
+                }
+            }
+            poly = out;
+        }
+    }
+    poly
 }
 
 /// The per-stage settings an [`Engine`] is built from.
