@@ -125,8 +125,10 @@
 //! and one parallel pass over the particles, into buffers kept between
 //! steps (no allocation once their sizes are reached).
 
+use crate::block::Block;
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
+use crate::physics::drag::ClassConstants;
 use crate::physics::solids_stress::SolidsStressModel;
 use crate::state::{Cloud, Vec3};
 use nalgebra::Matrix3;
@@ -1006,23 +1008,19 @@ impl Packing {
         }
     }
 
-    /// The stage: the implicit stress and each particle's correction added
-    /// to its velocity and (times `dt`) to its coming drift.
-    pub fn apply(
+    /// The stage's part over all particles at once: the cell fields, the
+    /// implicit stress and the face corrections with their momentum shift
+    /// (the particles' corrections follow block by block,
+    /// [`Self::correct_block`], in the pass of the walls, so that each
+    /// particle's velocity and drift are read and written once for both).
+    /// The stats' `impulse` is the blocks' to add.
+    pub fn prepare(
         &mut self,
         mesh: &Mesh,
         elem_volume: &[f64],
-        cloud: &mut Cloud,
-        drift: &mut [Vec3],
+        cloud: &Cloud,
         dt: f64,
     ) -> Result<PackingStats> {
-        if drift.len() != cloud.len() {
-            return Err(Error::Runtime(format!(
-                "packing: {} drifts for {} particles",
-                drift.len(),
-                cloud.len()
-            )));
-        }
         if !(dt > 0.0 && dt.is_finite()) {
             return Err(Error::Runtime(format!(
                 "packing: time step {dt}, expected > 0"
@@ -1037,47 +1035,44 @@ impl Packing {
         }
         self.conserve_momentum(dt);
         self.linear_fields();
-        let this = &*self;
-        let Cloud {
-            classes,
-            class,
-            vel,
-            elem_start,
-            elem_cell,
-            elem_pos,
-            ..
-        } = cloud;
-        let impulse = vel
-            .par_iter_mut()
-            .zip(drift.par_iter_mut())
-            .enumerate()
-            .map(|(i, (v, d))| {
-                let first = elem_start[i] as usize;
-                let class = &classes[class[i] as usize];
-                let n = class.n_elements;
-                let mut dv = Vec3::zeros();
-                for (&cell, x) in elem_cell[first..first + n]
-                    .iter()
-                    .zip(&elem_pos[first..first + n])
-                {
-                    if cell != NONE {
-                        let c = cell as usize;
-                        dv += this.element_velocity_change(mesh, c, x);
-                    }
-                }
-                let dv = dv * (1.0 / n as f64);
-                *v += dv;
-                *d += dv * dt;
-                class.mass() * dv
-            })
-            .reduce(Vec3::zeros, |a, b| a + b);
         Ok(PackingStats {
             iterations,
             max_correction,
             max_theta: self.theta.iter().copied().fold(0.0, f64::max),
             wall_impulse,
-            impulse,
+            impulse: Vec3::zeros(),
         })
+    }
+
+    /// Each particle of block `b` takes the mean of its elements'
+    /// corrections (after [`Self::prepare`] in this step), added to its
+    /// velocity and, times `dt`, to its coming drift; returns the momentum
+    /// the corrections add up to (kg m/s).
+    pub fn correct_block(
+        &self,
+        mesh: &Mesh,
+        consts: &[ClassConstants],
+        b: &mut Block,
+        dt: f64,
+    ) -> Result<Vec3> {
+        let mut impulse = Vec3::zeros();
+        for k in 0..b.len() {
+            let cl = consts.get(b.class[k] as usize).ok_or_else(|| {
+                Error::Runtime(format!("packing: particle {} of unknown class", b.id[k]))
+            })?;
+            let range = b.elements(k, cl.n_elements)?;
+            let mut dv = Vec3::zeros();
+            for (&cell, x) in b.elem_cell[range.clone()].iter().zip(&b.elem_pos[range]) {
+                if cell != NONE {
+                    dv += self.element_velocity_change(mesh, cell as usize, x);
+                }
+            }
+            let dv = dv * cl.inv_n;
+            b.vel[k] += dv;
+            b.drift[k] += dv * dt;
+            impulse += cl.mass * dv;
+        }
+        Ok(impulse)
     }
 }
 

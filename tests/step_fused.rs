@@ -12,7 +12,9 @@
 use cylflow::contacts::{CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource, Interpolation};
 use cylflow::mesh::{Mesh, Patch, PatchKind};
+use cylflow::packing::Packing;
 use cylflow::physics::DragModelName;
+use cylflow::physics::solids_stress::{HarrisCrighton, SolidsStressModel};
 use cylflow::pipeline::{Engine, EngineSetup, Outflow};
 use cylflow::state::{Cloud, ParticleClass, Quat, Vec3};
 use rand::RngExt;
@@ -54,6 +56,10 @@ struct Variant {
     /// Turbulent dispersion (k and epsilon in the gas): the gather stage
     /// over all particles splits the locate from the forces.
     dispersion: bool,
+    /// The packing correction (default Harris-Crighton): its part over all
+    /// particles between the collisions and the walls, its per-particle
+    /// part in the walls' pass when fused, a pass of its own when staged.
+    packing: bool,
 }
 
 /// 2000 cylinders anywhere in the box, two in three of 6 x 2 mm (4
@@ -145,6 +151,22 @@ fn engine(v: Variant, fuse: bool) -> Engine {
         );
     }
     let mut e = Engine::new(setup).expect("engine");
+    if v.packing {
+        let mesh = open_top_box();
+        let walls: Vec<bool> = (0..mesh.n_faces() as u32)
+            .map(|f| mesh.is_wall_face(f))
+            .collect();
+        e.stages.packing = Some(
+            Packing::new(
+                SolidsStressModel::HarrisCrighton(HarrisCrighton::default()),
+                &mesh,
+                Vec3::new(0.0, 0.0, -9.81),
+                &walls,
+                &[],
+            )
+            .expect("packing"),
+        );
+    }
     e.options.fuse_stages = fuse;
     e.options.keep_element_forces = v.keep_elements;
     e
@@ -178,8 +200,9 @@ fn state_bits(c: &Cloud) -> Vec<u64> {
 }
 
 /// The state after 300 steps, the wall hits, the recycled particles, the
-/// collisions and the steps that ran block by block.
-fn run(v: Variant, fuse: bool, threads: usize) -> (Vec<u64>, [u64; 4]) {
+/// collisions, the steps that ran block by block and the largest packing
+/// correction (its bits).
+fn run(v: Variant, fuse: bool, threads: usize) -> (Vec<u64>, [u64; 5]) {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -193,7 +216,13 @@ fn run(v: Variant, fuse: bool, threads: usize) -> (Vec<u64>, [u64; 4]) {
     let c = e.report.counters;
     (
         state_bits(&e.state.cloud),
-        [c.wall_hits, c.recycled, c.collisions, c.fused_steps],
+        [
+            c.wall_hits,
+            c.recycled,
+            c.collisions,
+            c.fused_steps,
+            c.packing_max_correction.to_bits(),
+        ],
     )
 }
 
@@ -206,6 +235,7 @@ fn fused_and_staged_steps_give_the_same_bits() {
         keep_elements: true,
         pitching: false,
         dispersion: false,
+        packing: false,
     };
     let variants = [
         base,
@@ -231,9 +261,14 @@ fn fused_and_staged_steps_give_the_same_bits() {
             collisions: true,
             ..base
         },
+        Variant {
+            collisions: true,
+            packing: true,
+            ..base
+        },
     ];
     for v in variants {
-        let (staged, [hits, recycled, collisions, fused_steps]) = run(v, false, 2);
+        let (staged, [hits, recycled, collisions, fused_steps, packing]) = run(v, false, 2);
         // The scene exercises the rare paths (wall impacts, recycling,
         // collisions when on), so that the comparison covers them, not only
         // free flight; the staged run ran no step block by block.
@@ -245,6 +280,14 @@ fn fused_and_staged_steps_give_the_same_bits() {
             "{v:?}: {collisions} collisions"
         );
         assert_eq!(fused_steps, 0, "{v:?}: staged run");
+        // The packing corrected something (a dilute scene: small, but not
+        // nothing), so that its two parts are compared.
+        assert_eq!(
+            f64::from_bits(packing) > 0.0,
+            v.packing,
+            "{v:?}: largest packing correction {}",
+            f64::from_bits(packing)
+        );
         for threads in [1, 2] {
             let fused = run(v, true, threads);
             assert_eq!(fused.1[3], 300, "{v:?}: every step block by block");

@@ -327,11 +327,16 @@ impl Engine {
             }
         };
         let t = &mut report.times;
-        let [locate, forces, integrate, walls] = times.wall_time;
+        let [locate, forces, integrate, packing, walls] = times.wall_time;
         t.locate += locate;
         t.forces += forces;
         t.integrate += integrate;
+        t.packing += packing;
         t.walls += walls;
+        if pass.has(BlockStage::Pack) {
+            report.counters.packing_impulse += times.packing_impulse;
+            report.last_packing.impulse = times.packing_impulse;
+        }
         Ok(times.walls)
     }
 
@@ -353,24 +358,19 @@ impl Engine {
         )
     }
 
-    /// The packing correction, into the velocities and the coming drift.
+    /// The packing correction's part over all particles (the particles'
+    /// velocities and drifts take theirs in the next pass,
+    /// [`BlockStage::Pack`]).
     fn pack(&mut self, dt: f64) -> Result<()> {
         let (Some(p), Some(mesh)) = (self.stages.packing.as_mut(), self.stages.mesh.as_ref())
         else {
             return Ok(());
         };
-        let pstats = p.apply(
-            mesh,
-            &self.work.elem_volume,
-            &mut self.state.cloud,
-            &mut self.work.forces.drift,
-            dt,
-        )?;
+        let pstats = p.prepare(mesh, &self.work.elem_volume, &self.state.cloud, dt)?;
         let c = &mut self.report.counters;
         c.packing_iterations += pstats.iterations;
         c.packing_max_correction = c.packing_max_correction.max(pstats.max_correction);
         c.packing_wall_impulse += pstats.wall_impulse;
-        c.packing_impulse += pstats.impulse;
         self.report.last_packing = pstats;
         Ok(())
     }
@@ -630,6 +630,10 @@ fn run_pass<G: GasAt>(
         consts,
         forces,
         walls: with_walls.then_some((&stages.walls, &stages.wall_settings)),
+        packing: stages
+            .packing
+            .as_ref()
+            .filter(|_| pass.has(BlockStage::Pack)),
         dt,
     }
     .run(parts, stages.outflow, at, counters)

@@ -27,8 +27,10 @@ use crate::block::{self, Block, BlockParts};
 use crate::contacts::walls::{WallChunk, WallSet, WallSettings, WallStats};
 use crate::error::{Error, Result};
 use crate::mesh::Mesh;
+use crate::packing::Packing;
 use crate::physics::drag::ClassConstants;
 use crate::physics::{ForceCtx, GasAt};
+use crate::state::Vec3;
 use std::time::{Duration, Instant};
 
 /// A stage that works on a block of particles, in step order.
@@ -40,15 +42,21 @@ pub enum BlockStage {
     Forces = 1,
     /// Stage 4: the 6-DOF kick and the coming drift.
     Integrate = 2,
+    /// The packing correction's part per particle (after its part over
+    /// all particles, [`Item::Packing`]): each particle's velocity change
+    /// into its velocity and drift.
+    Pack = 3,
     /// Stage 6 and the drift: wall impacts on the coming displacement, then
     /// the particles move.
-    Walls = 3,
+    Walls = 4,
 }
 
-const BLOCK_STAGES: [BlockStage; 4] = [
+/// The block stages, in step order.
+const BLOCK_STAGES: [BlockStage; 5] = [
     BlockStage::Locate,
     BlockStage::Forces,
     BlockStage::Integrate,
+    BlockStage::Pack,
     BlockStage::Walls,
 ];
 
@@ -58,6 +66,7 @@ impl BlockStage {
             BlockStage::Locate => "locate",
             BlockStage::Forces => "forces",
             BlockStage::Integrate => "integrate",
+            BlockStage::Pack => "packing corrections",
             BlockStage::Walls => "walls, drift",
         }
     }
@@ -114,7 +123,9 @@ pub enum Item {
     Gather,
     /// Stage 5: the collisions.
     Collide,
-    /// The packing correction of dense beds.
+    /// The packing correction of dense beds: its part over all particles
+    /// (the cell fields and the implicit stress); each particle's share
+    /// follows in the walls' pass ([`BlockStage::Pack`]).
     Packing,
 }
 
@@ -141,10 +152,10 @@ pub struct Needs {
     pub packing: bool,
 }
 
-/// A step's plan: at most 7 items, no allocation.
+/// A step's plan: at most 8 items, no allocation.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Plan {
-    items: [Option<Item>; 7],
+    items: [Option<Item>; 8],
 }
 
 impl Plan {
@@ -182,9 +193,17 @@ impl Plan {
         }
         if n.packing {
             push(Item::Packing);
+            if !n.fuse {
+                push(Item::Blocks(Pass::of(&[Pack])));
+            }
         }
         if impulses || !n.fuse {
-            push(Item::Blocks(Pass::of(&[Walls])));
+            // The packing's per-particle part rides on the walls' pass:
+            // the same order (pack, then walls, particle by particle), one
+            // trip over the velocities and drifts instead of two (dense
+            // bed, one thread: a pass of its own was 17 ns per bead-step).
+            let pack: &[BlockStage] = if n.packing && n.fuse { &[Pack] } else { &[] };
+            push(Item::Blocks(pass(pack, &[Walls])));
         }
         plan
     }
@@ -223,13 +242,20 @@ fn pass(first: &[BlockStage], more: &[BlockStage]) -> Pass {
 /// 1e4: 31 and 40 M; criterion, 1e3 on 2 threads, blocks of 125 / 64 / 32:
 /// 35-40 / 36-39 / 38-40 M.
 ///
-/// A pass of the walls alone (after the collisions or the packing) takes
+/// A pass of the walls alone (after the collisions or the packing; with
+/// the packing's per-particle part, or that part alone) takes
 /// blocks of 2048: most particles leave the wall stage at its broad phase,
 /// tens of ns each, and blocks of 256 cost the dense bed 2 ns per
 /// particle-step more in tasks (16.5 against 14.6 ns, one thread); a pass
 /// of the locate alone (before a gather) 1024, ~10 us of work.
 pub fn leaf_size(pass: Pass, n: usize, threads: usize) -> usize {
-    if pass == Pass::of(&[BlockStage::Walls]) {
+    use BlockStage::*;
+    let walls_pass = [
+        Pass::of(&[Walls]),
+        Pass::of(&[Pack, Walls]),
+        Pass::of(&[Pack]),
+    ];
+    if walls_pass.contains(&pass) {
         2048
     } else if pass == Pass::of(&[BlockStage::Locate]) {
         1024
@@ -248,6 +274,9 @@ pub struct PassCtx<'a, G> {
     pub consts: &'a [ClassConstants],
     pub forces: Option<ForceCtx<'a, G>>,
     pub walls: Option<(&'a WallSet, &'a WallSettings)>,
+    /// The packing stage, prepared for this step, when the pass has its
+    /// per-particle part.
+    pub packing: Option<&'a Packing>,
     pub dt: f64,
 }
 
@@ -258,13 +287,15 @@ pub struct PassCtx<'a, G> {
 #[derive(Default)]
 struct PassOut {
     walls: WallStats,
-    thread_time: [Duration; 4],
+    packing_impulse: Vec3,
+    thread_time: [Duration; BLOCK_STAGES.len()],
     stopped: Vec<std::ops::Range<usize>>,
 }
 
 impl PassOut {
     fn sum(mut a: PassOut, b: PassOut) -> PassOut {
         a.walls = a.walls.sum(b.walls);
+        a.packing_impulse += b.packing_impulse;
         for (x, y) in a.thread_time.iter_mut().zip(b.thread_time) {
             *x += y;
         }
@@ -276,8 +307,10 @@ impl PassOut {
 /// The wall-clock time of a pass shared out among its stages in proportion
 /// to the threads' time in each, and its wall impacts.
 pub struct PassTimes {
-    pub wall_time: [Duration; 4],
+    pub wall_time: [Duration; BLOCK_STAGES.len()],
     pub walls: WallStats,
+    /// The momentum the packing corrections of the pass add up to (kg m/s).
+    pub packing_impulse: Vec3,
 }
 
 impl<G: GasAt> PassCtx<'_, G> {
@@ -294,6 +327,13 @@ impl<G: GasAt> PassCtx<'_, G> {
             let t = Instant::now();
             crate::dynamics::advance_block(self.consts, b.reborrow(), self.dt)?;
             out.thread_time[BlockStage::Integrate as usize] += t.elapsed();
+        }
+        if pass.has(BlockStage::Pack)
+            && let (Some(p), Some(mesh)) = (self.packing, self.mesh)
+        {
+            let t = Instant::now();
+            out.packing_impulse += p.correct_block(mesh, self.consts, &mut b, self.dt)?;
+            out.thread_time[BlockStage::Pack as usize] += t.elapsed();
         }
         if pass.has(BlockStage::Walls) {
             let t = Instant::now();
@@ -368,6 +408,7 @@ impl<G: GasAt> PassCtx<'_, G> {
         Ok(PassTimes {
             wall_time: out.thread_time.map(share),
             walls: out.walls,
+            packing_impulse: out.packing_impulse,
         })
     }
 }
