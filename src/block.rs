@@ -413,7 +413,8 @@ impl BlockParts<'_> {
 /// combines the leaves' results with `combine`, in particle order. The
 /// split depends only on the block and `leaf_size`, so a floating-point
 /// reduction is the same on any number of threads for a fixed leaf size
-/// (the stages reduce only counts).
+/// (the wall and packing impulses; the particles' own numbers do not
+/// depend on it at all).
 pub fn for_each<R, L, C>(block: Block, leaf_size: usize, leaf: &L, combine: &C) -> Result<R>
 where
     R: Send,

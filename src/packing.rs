@@ -121,9 +121,10 @@
 //! order: the same bits on any thread count), passes over the cells and
 //! faces (prediction, system, conjugate gradients over the cells that hold
 //! solids, about 3 iterations per step on the Goldschmidt bed, and each
-//! parallelepiped cell's correction as a linear field of the position),
-//! and one parallel pass over the particles, into buffers kept between
-//! steps (no allocation once their sizes are reached).
+//! parallelepiped cell's correction as a linear field of the position)
+//! ([`Packing::prepare`]), and then each particle's correction, block by
+//! block in the walls' pass ([`Packing::correct_block`]), into buffers
+//! kept between steps (no allocation once their sizes are reached).
 
 use crate::block::Block;
 use crate::error::{Error, Result};
@@ -260,7 +261,9 @@ pub struct PackingStats {
     pub max_theta: f64,
     /// The momentum the walls and plates gave the solids through the
     /// stress (kg m/s), and the momentum the particles' corrections added
-    /// up to (the same, for a correction that conserves momentum).
+    /// up to (the same, for a correction that conserves momentum; zero from
+    /// [`Packing::prepare`], the sum of [`Packing::correct_block`]'s over
+    /// the blocks, which the engine adds).
     pub wall_impulse: Vec3,
     pub impulse: Vec3,
 }

@@ -266,6 +266,14 @@ fn fused_and_staged_steps_give_the_same_bits() {
             packing: true,
             ..base
         },
+        // Every stage over all particles at once: the staged plan's eight
+        // items.
+        Variant {
+            dispersion: true,
+            collisions: true,
+            packing: true,
+            ..base
+        },
     ];
     for v in variants {
         let (staged, [hits, recycled, collisions, fused_steps, packing]) = run(v, false, 2);

@@ -2,8 +2,10 @@
 //! particles ([`crate::block`]), and between the passes the stages that need
 //! every particle at once.
 //!
-//! Locate, forces, integrate and walls (with the drift) read and write only
-//! their own particle's state and the gas, so a pass runs any run of them
+//! Locate, forces, integrate, the packing corrections and walls (with the
+//! drift) read and write only their own particle's state and the gas (the
+//! corrections: the packing's fields of the step, fixed by then), so a
+//! pass runs any run of them
 //! on one block after the other, the blocks in parallel: one trip over the
 //! particle arrays and one hand-off to the thread pool per pass, with the
 //! same numbers as one stage per pass ("staged", [`StepOptions::fuse_stages`]
@@ -11,9 +13,11 @@
 //!
 //! - gather, before the forces: an analytic gas is sampled and the turbulent
 //!   eddies advanced for all particles at once;
-//! - collide and packing, before the walls: collisions pair particles
-//!   across blocks, and the packing needs every particle's solids fraction;
-//!   the walls then sweep the drift these impulses changed.
+//! - collide and the packing's part over all particles, before the walls:
+//!   collisions pair particles across blocks, and the packing's stress needs
+//!   every particle's solids fraction; the packing's per-particle
+//!   corrections then run in the walls' pass, before the walls, which sweep
+//!   the drift these impulses changed.
 //!
 //! A stage the scene does not need is not in the plan: no gather without an
 //! analytic gas or dispersion, no collide without collisions, no packing
@@ -250,14 +254,14 @@ fn pass(first: &[BlockStage], more: &[BlockStage]) -> Pass {
 /// of the locate alone (before a gather) 1024, ~10 us of work.
 pub fn leaf_size(pass: Pass, n: usize, threads: usize) -> usize {
     use BlockStage::*;
-    let walls_pass = [
+    const WALLS_PASSES: [Pass; 3] = [
         Pass::of(&[Walls]),
         Pass::of(&[Pack, Walls]),
         Pass::of(&[Pack]),
     ];
-    if walls_pass.contains(&pass) {
+    if WALLS_PASSES.contains(&pass) {
         2048
-    } else if pass == Pass::of(&[BlockStage::Locate]) {
+    } else if pass == Pass::of(&[Locate]) {
         1024
     } else {
         (n / (16 * threads.max(1))).clamp(32, 256)
@@ -328,9 +332,14 @@ impl<G: GasAt> PassCtx<'_, G> {
             crate::dynamics::advance_block(self.consts, b.reborrow(), self.dt)?;
             out.thread_time[BlockStage::Integrate as usize] += t.elapsed();
         }
-        if pass.has(BlockStage::Pack)
-            && let (Some(p), Some(mesh)) = (self.packing, self.mesh)
-        {
+        if pass.has(BlockStage::Pack) {
+            let (Some(p), Some(mesh)) = (self.packing, self.mesh) else {
+                return Err(Error::Runtime(
+                    "particle step: a pass with the packing corrections but no packing \
+                     stage or no mesh"
+                        .into(),
+                ));
+            };
             let t = Instant::now();
             out.packing_impulse += p.correct_block(mesh, self.consts, &mut b, self.dt)?;
             out.thread_time[BlockStage::Pack as usize] += t.elapsed();
@@ -424,5 +433,53 @@ fn wall_chunk<'b>(b: &'b mut Block) -> WallChunk<'b> {
         class: b.class,
         drift: Some(b.drift),
         cell: Some(b.cell),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every combination of needs gives a plan that fits its array, runs
+    /// each block stage once, in step order, ends with the walls, and has
+    /// the packing corrections exactly when it has the packing, after its
+    /// part over all particles.
+    #[test]
+    fn every_plan_runs_each_stage_once_in_order() {
+        for bits in 0..16u8 {
+            let needs = Needs {
+                fuse: bits & 1 != 0,
+                gather: bits & 2 != 0,
+                collide: bits & 4 != 0,
+                packing: bits & 8 != 0,
+            };
+            let plan = Plan::of(needs);
+            let stages: Vec<BlockStage> = plan
+                .items()
+                .filter_map(|i| match i {
+                    Item::Blocks(p) => Some(p),
+                    _ => None,
+                })
+                .flat_map(Pass::stages)
+                .collect();
+            let expected: Vec<BlockStage> = BLOCK_STAGES
+                .into_iter()
+                .filter(|&s| s != BlockStage::Pack || needs.packing)
+                .collect();
+            assert_eq!(stages, expected, "{needs:?}: {}", plan.describe());
+            let items: Vec<Item> = plan.items().collect();
+            assert!(
+                matches!(items.last(), Some(Item::Blocks(p)) if p.has(BlockStage::Walls)),
+                "{needs:?}: {}",
+                plan.describe()
+            );
+            let at = |f: &dyn Fn(&Item) -> bool| items.iter().position(f);
+            if needs.packing {
+                let prepare = at(&|i| *i == Item::Packing).expect("the packing item");
+                let pack = at(&|i| matches!(i, Item::Blocks(p) if p.has(BlockStage::Pack)));
+                assert!(pack > Some(prepare), "{needs:?}: {}", plan.describe());
+            }
+            assert_eq!(plan.fuses(), needs.fuse, "{needs:?}: {}", plan.describe());
+        }
     }
 }

@@ -17,14 +17,21 @@ use crate::state::{Cloud, Vec3};
 use crate::turbulence::Dispersion;
 
 /// A particle-only plane as a wall polygon: the plane's section of the
-/// mesh's bounding box grown by a tenth of its diagonal on every side, so
+/// mesh's bounding box grown on every side by a tenth of its diagonal or
+/// twice the largest body's bounding radius `reach`, whichever is more, so
 /// that it spans any cross-section of the mesh and its edges lie beyond the
 /// reach of any particle in it. Its outward normal points away from the
-/// particles. (The square of twice the diagonal it was clipped from, kept
+/// particles. (The square of twice the diagonal it is clipped from, kept
 /// whole, stretched the wall index over the whole square: 172 x 172 x 82
 /// index cells for the 15 x 150 x 450 mm Goldschmidt box instead of its own
-/// few thousand, 0.12 s of each run's start.)
-fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPolygon {
+/// few thousand, 0.12 s of each run's start.) A plane that misses the grown
+/// box keeps the square: it holds no particle either way. The centre stays
+/// the point of the plane nearest the box's centre, so that the plane's
+/// offset keeps its bits; on an oblique plate in a slender box it may lie
+/// outside the section, and the fan of triangles about it that the inside
+/// test reads ([`WallSet::from_faces`]) then also covers some of the plane
+/// outside the grown box, where no particle is.
+fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3, reach: f64) -> crate::contacts::walls::WallPolygon {
     let (lo, hi) = m.points().iter().fold(
         (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
         |(lo, hi), q| (lo.inf(q), hi.sup(q)),
@@ -44,8 +51,13 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPoly
         .iter()
         .map(|&(a, b)| centre + half * (a * t1 + b * t2))
         .collect();
-    let grow = 0.1 * half;
-    let vertices = clip_to_box(square, &(lo.add_scalar(-grow)), &(hi.add_scalar(grow)));
+    let grow = (0.1 * half).max(2.0 * reach);
+    let section = clip_to_box(
+        square.clone(),
+        &(lo.add_scalar(-grow)),
+        &(hi.add_scalar(grow)),
+    );
+    let vertices = if section.len() >= 3 { section } else { square };
     crate::contacts::walls::WallPolygon {
         vertices,
         centre,
@@ -54,8 +66,9 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3) -> crate::contacts::walls::WallPoly
 }
 
 /// The convex polygon `poly` clipped to the box `lo..hi`, one face plane of
-/// the box after the other (Sutherland & Hodgman, Comm. ACM 17 (1974) 32).
-/// The plate's square spans the box, so its section is never empty.
+/// the box after the other (Sutherland & Hodgman, Comm. ACM 17 (1974) 32);
+/// empty, or fewer than three points, where it misses the box. A vertex on
+/// a clip plane is kept once (no crossing is added beside it).
 fn clip_to_box(mut poly: Vec<Vec3>, lo: &Vec3, hi: &Vec3) -> Vec<Vec3> {
     for k in 0..3 {
         for (bound, keep_below) in [(lo[k], false), (hi[k], true)] {
@@ -74,7 +87,7 @@ fn clip_to_box(mut poly: Vec<Vec3>, lo: &Vec3, hi: &Vec3) -> Vec<Vec3> {
                 if da >= 0.0 {
                     out.push(*a);
                 }
-                if (da >= 0.0) != (db >= 0.0) {
+                if (da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0) {
                     out.push(a + (b - a) * (da / (da - db)));
                 }
             }
@@ -191,16 +204,16 @@ impl Engine {
                         });
                     }
                 }
-                polys.extend(s.plates.iter().map(|&(p, n)| plate_polygon(m, p, n)));
-                let mut set = WallSet::from_faces(polys)?;
-                // Per-cell face lists that cover a sweep of up to one body
-                // size beyond the body (faster particles take the grid).
                 let reach = s
                     .cloud
                     .classes
                     .iter()
                     .map(|c| crate::contacts::BodyShape::of(c).bounding_radius())
                     .fold(0.0, f64::max);
+                polys.extend(s.plates.iter().map(|&(p, n)| plate_polygon(m, p, n, reach)));
+                let mut set = WallSet::from_faces(polys)?;
+                // Per-cell face lists that cover a sweep of up to one body
+                // size beyond the body (faster particles take the grid).
                 if reach > 0.0 {
                     set.index_mesh_cells(m, 2.0 * reach);
                 }
