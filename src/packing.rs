@@ -1060,10 +1060,7 @@ impl Packing {
     ) -> Result<Vec3> {
         let mut impulse = Vec3::zeros();
         for k in 0..b.len() {
-            let cl = consts.get(b.class[k] as usize).ok_or_else(|| {
-                Error::Runtime(format!("packing: particle {} of unknown class", b.id[k]))
-            })?;
-            let range = b.elements(k, cl.n_elements)?;
+            let (cl, range) = ClassConstants::of_particle(consts, b, k)?;
             let mut dv = Vec3::zeros();
             for (&cell, x) in b.elem_cell[range.clone()].iter().zip(&b.elem_pos[range]) {
                 if cell != NONE {

@@ -12,7 +12,7 @@
 
 use super::Mesh;
 use crate::block::Block;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::physics::drag::ClassConstants;
 
 /// Locates the particles of block `b` (their centroid cells in `b.cell`,
@@ -30,7 +30,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
             .unwrap_or(u32::MAX);
         b.cell[k] = centroid_cell;
         lost += usize::from(centroid_cell == u32::MAX);
-        let (cl, range) = class_and_elements(classes, &b, k)?;
+        let (cl, range) = ClassConstants::of_particle(classes, &b, k)?;
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
         if cl.n_elements == 1 && s0 == 0.0 {
@@ -72,7 +72,7 @@ pub fn locate_block(mesh: &Mesh, classes: &[ClassConstants], b: Block) -> Result
 /// gas): [`locate_block`]'s positions, no cells.
 pub fn element_positions_block(classes: &[ClassConstants], b: Block) -> Result<()> {
     for k in 0..b.len() {
-        let (cl, range) = class_and_elements(classes, &b, k)?;
+        let (cl, range) = ClassConstants::of_particle(classes, &b, k)?;
         let a = crate::state::axis(&b.q[k]);
         let (s0, ds) = cl.element_steps;
         let x = b.pos[k];
@@ -81,17 +81,4 @@ pub fn element_positions_block(classes: &[ClassConstants], b: Block) -> Result<(
         }
     }
     Ok(())
-}
-
-/// The class constants of the block's particle `k` and its element range.
-#[inline(always)]
-fn class_and_elements<'c>(
-    classes: &'c [ClassConstants],
-    b: &Block,
-    k: usize,
-) -> Result<(&'c ClassConstants, std::ops::Range<usize>)> {
-    let cl = classes
-        .get(b.class[k] as usize)
-        .ok_or_else(|| Error::Runtime(format!("locate: particle {} of unknown class", b.id[k])))?;
-    Ok((cl, b.elements(k, cl.n_elements)?))
 }

@@ -32,13 +32,10 @@ use crate::turbulence::Dispersion;
 /// test reads ([`WallSet::from_faces`]) then also covers some of the plane
 /// outside the grown box, where no particle is.
 fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3, reach: f64) -> crate::contacts::walls::WallPolygon {
-    let (lo, hi) = m.points().iter().fold(
-        (Vec3::repeat(f64::INFINITY), Vec3::repeat(f64::NEG_INFINITY)),
-        |(lo, hi), q| (lo.inf(q), hi.sup(q)),
-    );
-    let mid = 0.5 * (lo + hi);
+    let bbox = m.bbox();
+    let mid = bbox.centre();
     let centre = mid - n * n.dot(&(mid - p));
-    let half = (hi - lo).norm();
+    let half = bbox.extent().norm();
     // Any direction not along n gives the first tangent.
     let e = if n.x.abs() < 0.9 {
         Vec3::x()
@@ -52,11 +49,7 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3, reach: f64) -> crate::contacts::wal
         .map(|&(a, b)| centre + half * (a * t1 + b * t2))
         .collect();
     let grow = (0.1 * half).max(2.0 * reach);
-    let section = clip_to_box(
-        square.clone(),
-        &(lo.add_scalar(-grow)),
-        &(hi.add_scalar(grow)),
-    );
+    let section = clip_to_box(square.clone(), &bbox.inflated(grow));
     let vertices = if section.len() >= 3 { section } else { square };
     crate::contacts::walls::WallPolygon {
         vertices,
@@ -65,13 +58,13 @@ fn plate_polygon(m: &Mesh, p: Vec3, n: Vec3, reach: f64) -> crate::contacts::wal
     }
 }
 
-/// The convex polygon `poly` clipped to the box `lo..hi`, one face plane of
+/// The convex polygon `poly` clipped to the box `b`, one face plane of
 /// the box after the other (Sutherland & Hodgman, Comm. ACM 17 (1974) 32);
 /// empty, or fewer than three points, where it misses the box. A vertex on
 /// a clip plane is kept once (no crossing is added beside it).
-fn clip_to_box(mut poly: Vec<Vec3>, lo: &Vec3, hi: &Vec3) -> Vec<Vec3> {
+fn clip_to_box(mut poly: Vec<Vec3>, b: &crate::mesh::Aabb) -> Vec<Vec3> {
     for k in 0..3 {
-        for (bound, keep_below) in [(lo[k], false), (hi[k], true)] {
+        for (bound, keep_below) in [(b.min[k], false), (b.max[k], true)] {
             // Signed distance inside the plane x_k = bound.
             let inside = |v: &Vec3| {
                 if keep_below {

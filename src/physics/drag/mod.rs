@@ -214,6 +214,21 @@ impl ClassConstants {
         self.length == 0.0 && self.n_elements == 1
     }
 
+    /// The constants of block `b`'s particle `k` (of `consts`, the
+    /// cloud's classes in order) and its element range in the block, for
+    /// the block stages that walk a particle's elements.
+    #[inline(always)]
+    pub fn of_particle<'c>(
+        consts: &'c [Self],
+        b: &crate::block::Block,
+        k: usize,
+    ) -> crate::error::Result<(&'c Self, std::ops::Range<usize>)> {
+        let cl = consts.get(b.class[k] as usize).ok_or_else(|| {
+            crate::error::Error::Runtime(format!("particle {} of unknown class", b.id[k]))
+        })?;
+        Ok((cl, b.elements(k, cl.n_elements)?))
+    }
+
     pub fn new(c: &ParticleClass) -> Self {
         let shape = if c.is_sphere() {
             Shape::sphere(c)
