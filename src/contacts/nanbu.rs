@@ -355,6 +355,11 @@ impl CollisionStage {
             .slots
             .par_chunk_by_mut(|a, b| a.key == b.key)
             .map(|cell| {
+                // A cell of one particle has no pair: no stream to seed (in
+                // the riser most occupied cells hold one stalk).
+                if cell.len() < 2 {
+                    return Ok(CollisionStats::default());
+                }
                 let key = cell[0].key;
                 let volume = match cells {
                     CollisionCells::Mesh => cell_volumes[key as usize],

@@ -949,6 +949,27 @@ impl WallSet {
                     *crossing = Some((tc, *n));
                 }
             }
+            // Far from this plane for the cylinder as it turns: its support
+            // point reaches `h |a.n| + R sqrt(1 - (a.n)^2)` along n
+            // (`support_arm`), and over the drift the axis turns by at most
+            // `spin`, so |a.n| stays within `spin` of its value now. With
+            // each term at its largest over that range the gap at every
+            // sample time is still positive: the sweep below would find
+            // nothing. A tighter test than the bounding sphere's for a long
+            // body beside a wall (the riser's stalks: most sweeps end here,
+            // walls 21 -> 12 ns per element-step over 0.2 s, 42 -> 20 over
+            // 0.5 s, the same impacts). The tolerance covers the rounding of
+            // the sweep's gaps.
+            if !sphere {
+                let an = axis.dot(n).abs();
+                let (c_hi, c_lo) = ((an + spin).min(1.0), (an - spin).max(0.0));
+                let support =
+                    shape.cyl_half_len * c_hi + shape.radius * (1.0 - c_lo * c_lo).max(0.0).sqrt();
+                let tol = 1e-9 * reach + 1e-12;
+                if offset - n.dot(x) - support - n.dot(v).max(0.0) * dt > tol {
+                    return;
+                }
+            }
             let axes = sampled.get_or_insert_with(|| {
                 std::array::from_fn(|k| {
                     if k <= samples {
