@@ -678,10 +678,11 @@ impl Packing {
     /// MP-PIC codes (MPPICFoam's `dual`) smooths the particle fields. The
     /// gas fraction sent to the gas solver is the paper's counting.
     // Inlined into the sums' loop (#[inline] alone left it a call: about
-    // 2 ns per bead-step of the dense bed). A branch-free form (share 0 for
-    // a face out of reach, counted by a compare) was measured 13 ns slower
-    // there: the division and the chain through `keep` on every face cost
-    // more than the mispredicted branches.
+    // 2 ns per bead-step in `cargo bench --bench dense_bed`, one thread). A
+    // branch-free form (share 0 for a face out of reach, counted by a
+    // compare) was measured 13 ns per bead-step slower there: the division
+    // and the chain through `keep` on every face cost more than the
+    // mispredicted branches.
     #[inline(always)]
     fn shares(&self, c: usize, x: &Vec3, reach: f64) -> Shares {
         let faces =

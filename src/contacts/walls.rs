@@ -951,21 +951,24 @@ impl WallSet {
             }
             // Far from this plane for the cylinder as it turns: its support
             // point reaches `h |a.n| + R sqrt(1 - (a.n)^2)` along n
-            // (`support_arm`), and over the drift the axis turns by at most
-            // `spin`, so |a.n| stays within `spin` of its value now. With
-            // each term at its largest over that range the gap at every
-            // sample time is still positive: the sweep below would find
-            // nothing. A tighter test than the bounding sphere's for a long
-            // body beside a wall (the riser's stalks: most sweeps end here,
-            // walls 21 -> 12 ns per element-step over 0.2 s, 42 -> 20 over
-            // 0.5 s, the same impacts). The tolerance covers the rounding of
-            // the sweep's gaps.
+            // (`support_arm`), and the sweep's times t are within dt of
+            // `t_ref` (both in [0, dt]), over which the axis turns by at
+            // most `spin`, so |a.n| stays within `spin` of its value at
+            // `t_ref` (`axis`). With each term at its largest over that
+            // range the gap at every sample time is still positive, and the
+            // sweep looks between samples only after a sample's gap is not:
+            // it would find nothing. A tighter test than the bounding
+            // sphere's for a long body beside a wall (`foam_case`'s stalks
+            // on one thread: walls 21 -> 12 ns per element-step over 0.2 s,
+            // 42 -> 20 over 0.5 s, the same impacts and particle files).
+            // The tolerance covers the rounding of the sweep's gaps, whose
+            // terms are of the size of the coordinates.
             if !sphere {
                 let an = axis.dot(n).abs();
                 let (c_hi, c_lo) = ((an + spin).min(1.0), (an - spin).max(0.0));
                 let support =
                     shape.cyl_half_len * c_hi + shape.radius * (1.0 - c_lo * c_lo).max(0.0).sqrt();
-                let tol = 1e-9 * reach + 1e-12;
+                let tol = 1e-9 * reach + 1e-12 + 1e-14 * offset.abs();
                 if offset - n.dot(x) - support - n.dot(v).max(0.0) * dt > tol {
                     return;
                 }
