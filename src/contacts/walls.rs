@@ -930,11 +930,37 @@ impl WallSet {
             if n.dot(x) >= offset {
                 return;
             }
-            // Far from this plane: even the bounding sphere moving at the
-            // approach speed cannot reach it within the drift (cheap test
-            // before the swept support-point search).
-            if offset - n.dot(x) - reach - n.dot(v).max(0.0) * dt > 0.0 {
+            // Far from this plane: the body cannot reach it within the drift
+            // (cheap tests before the swept support-point search). `gap` is
+            // the centroid's distance left at the approach speed; the body
+            // reaches at most its bounding sphere beyond it, and a cylinder
+            // at most its support point's bound as it turns: that point is
+            // `h |a.n| + R sqrt(1 - (a.n)^2)` along n (`support_arm`), and
+            // the sweep's times t are within dt of `t_ref` (both in [0, dt]),
+            // over which the axis turns by at most `spin`, so |a.n| stays
+            // within `spin` of its value at `t_ref` (`axis`). With each term
+            // at its largest over that range the gap at every sample time is
+            // still positive, and the sweep looks between samples only after
+            // a sample's gap is not: it would find nothing. The centroid,
+            // never nearer the plane than the body, cannot cross it either
+            // (no `crossing` to record). The support bound is
+            // the tighter for a long body beside a wall (`foam_case`'s stalks
+            // on one thread: walls 21 -> 12 ns per element-step over 0.2 s,
+            // 42 -> 20 over 0.5 s, the same impacts and particle files); its
+            // tolerance covers the rounding of the sweep's gaps, whose terms
+            // are of the size of the coordinates.
+            let gap = offset - n.dot(x) - n.dot(v).max(0.0) * dt;
+            if gap > reach {
                 return;
+            }
+            if !sphere {
+                let an = axis.dot(n).abs();
+                let (c_hi, c_lo) = ((an + spin).min(1.0), (an - spin).max(0.0));
+                let support =
+                    shape.cyl_half_len * c_hi + shape.radius * (1.0 - c_lo * c_lo).max(0.0).sqrt();
+                if gap - support > 1e-9 * reach + 1e-12 + 1e-14 * offset.abs() {
+                    return;
+                }
             }
             // The centroid's own crossing of this plane over the drift (for
             // the guarantee of `particle`; a body that does not touch the
@@ -947,30 +973,6 @@ impl WallSet {
                     && self.in_faces(faces, &(x + v * (tc * dt)))
                 {
                     *crossing = Some((tc, *n));
-                }
-            }
-            // Far from this plane for the cylinder as it turns: its support
-            // point reaches `h |a.n| + R sqrt(1 - (a.n)^2)` along n
-            // (`support_arm`), and the sweep's times t are within dt of
-            // `t_ref` (both in [0, dt]), over which the axis turns by at
-            // most `spin`, so |a.n| stays within `spin` of its value at
-            // `t_ref` (`axis`). With each term at its largest over that
-            // range the gap at every sample time is still positive, and the
-            // sweep looks between samples only after a sample's gap is not:
-            // it would find nothing. A tighter test than the bounding
-            // sphere's for a long body beside a wall (`foam_case`'s stalks
-            // on one thread: walls 21 -> 12 ns per element-step over 0.2 s,
-            // 42 -> 20 over 0.5 s, the same impacts and particle files).
-            // The tolerance covers the rounding of the sweep's gaps, whose
-            // terms are of the size of the coordinates.
-            if !sphere {
-                let an = axis.dot(n).abs();
-                let (c_hi, c_lo) = ((an + spin).min(1.0), (an - spin).max(0.0));
-                let support =
-                    shape.cyl_half_len * c_hi + shape.radius * (1.0 - c_lo * c_lo).max(0.0).sqrt();
-                let tol = 1e-9 * reach + 1e-12 + 1e-14 * offset.abs();
-                if offset - n.dot(x) - support - n.dot(v).max(0.0) * dt > tol {
-                    return;
                 }
             }
             let axes = sampled.get_or_insert_with(|| {
