@@ -314,6 +314,14 @@ fn connect(
     Exchange::connect(case, settings)
 }
 
+/// The coupling step of a case (s): `interval` fluid steps of its
+/// controlDict's `deltaT` (with `adjustTimeStep`, its first step).
+pub fn coupling_step_of(case: &Path) -> Result<f64> {
+    let control = ControlDict::read(case)?;
+    let settings = crate::exchange::CouplingSettings::read(case)?;
+    Ok(control.coupling_step(&settings))
+}
+
 /// One coupling step of the engine, stages 2-7 of [`crate::pipeline`]
 /// around the exchange: load the solver's export into the gas the elements
 /// see, advance the particles over the coupling interval in `sub_steps`
