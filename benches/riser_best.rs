@@ -29,7 +29,8 @@
 //! `target/bench-riser`) and runs this with `CYLFLOW_RISER_CASE` (the case)
 //! and `CYLFLOW_RISER_TIME` (its written time); `CYLFLOW_BENCH_BLOCKS`
 //! blocks of each (default 60), `CYLFLOW_BENCH_THREADS` one thread count
-//! (default: 1, then 2).
+//! (default: 1, then 2), `CYLFLOW_BENCH_RISER_ONLY=1` the riser's blocks
+//! alone (for a profiler).
 
 // Only the scene itself: the sizes and the spin are the other benches'.
 #[allow(dead_code)]
@@ -131,6 +132,8 @@ fn main() {
         ],
         Err(_) => vec![1, 2],
     };
+    // `CYLFLOW_BENCH_RISER_ONLY=1`: no bench blocks (for a profile of the riser).
+    let riser_only = std::env::var("CYLFLOW_BENCH_RISER_ONLY").is_ok_and(|v| v == "1");
     for threads in counts {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -170,6 +173,9 @@ fn main() {
             {
                 *b = (name, b.1.min(d.as_secs_f64() * 1e9 / riser_elements));
             }
+            if riser_only {
+                continue;
+            }
             bench.state.cloud.clone_from(&lattice);
             let t0 = Instant::now();
             pool.install(|| {
@@ -181,6 +187,9 @@ fn main() {
         }
         r_ns.sort_by(f64::total_cmp);
         b_ns.sort_by(f64::total_cmp);
+        if riser_only {
+            b_ns.push(f64::NAN);
+        }
         let (rb, rm) = (r_ns[0], r_ns[r_ns.len() / 2]);
         let (bb, bm) = (b_ns[0], b_ns[b_ns.len() / 2]);
         println!(

@@ -266,7 +266,7 @@ fn results_depend_on_seed_id_step_only() {
 trait First {
     fn clone_and_first(&self) -> u64;
 }
-impl First for rand_xoshiro::Xoshiro256PlusPlus {
+impl First for rand_xoshiro::SplitMix64 {
     fn clone_and_first(&self) -> u64 {
         use rand::Rng;
         self.clone().next_u64()

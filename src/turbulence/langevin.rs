@@ -97,7 +97,7 @@ impl TimeScale {
     }
 }
 
-fn normal3(rng: &mut rand_xoshiro::Xoshiro256PlusPlus) -> Vec3 {
+fn normal3(rng: &mut rand_xoshiro::SplitMix64) -> Vec3 {
     Vec3::new(
         StandardNormal.sample(rng),
         StandardNormal.sample(rng),
@@ -131,9 +131,13 @@ impl TurbulentDispersion for Langevin {
                 let zeta = normal3(&mut rng);
                 if *known {
                     let t = scale.of(k, eps, gas.rel_speed[i]);
-                    let a = (-dt / t).exp();
-                    // 1 - a^2 = -expm1(-2 dt/T), accurate for dt << T.
-                    let b = sigma * (-(-2.0 * dt / t).exp_m1()).sqrt();
+                    // a = exp(-dt/T) = 1 + m and 1 - a^2 = -m (2 + m) from
+                    // one m = expm1(-dt/T): accurate for dt << T (no
+                    // cancellation in 1 - a^2), and one libm call instead
+                    // of exp and expm1.
+                    let m = (-dt / t).exp_m1();
+                    let a = 1.0 + m;
+                    let b = sigma * (-m * (2.0 + m)).sqrt();
                     *u = *u * a + zeta * b;
                 } else {
                     *u = zeta * sigma;

@@ -19,7 +19,7 @@
 //! ([`element_fluctuations`] expands it), and the same per-element u' goes to
 //! [`crate::coupling`] for S_k.
 //!
-//! Random numbers: each (seed, particle id, step) has its own xoshiro256++
+//! Random numbers: each (seed, particle id, step) has its own SplitMix64
 //! stream ([`stream`]), so the result depends neither on the thread count nor
 //! on the particle order. The state is indexed like the cloud's particles and
 //! keyed by id: a slot whose id changed (a particle added, removed or
@@ -34,7 +34,8 @@ pub use eddy_interaction::EddyInteraction;
 pub use langevin::Langevin;
 pub use none::NoDispersion;
 
-use rand_xoshiro::Xoshiro256PlusPlus;
+use rand_xoshiro::SplitMix64;
+use rand_xoshiro::rand_core::SeedableRng;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
@@ -155,10 +156,21 @@ impl TurbulentDispersion for Dispersion {
     }
 }
 
-/// The random stream of particle `id` at `step` for run seed `seed`
-/// ([`crate::rng::stream`] with the turbulence purpose).
-pub fn stream(seed: u64, id: u64, step: u64) -> Xoshiro256PlusPlus {
-    crate::rng::stream(seed, crate::rng::Purpose::Turbulence, id, step)
+/// The random stream of particle `id` at `step` for run seed `seed`: a
+/// SplitMix64 generator (Steele, Lea & Flood 2014; it passes BigCrush)
+/// started at [`crate::rng::stream_seed`] with the turbulence purpose,
+/// itself a full avalanche of (seed, id, step). A particle draws three
+/// normals a step from it; a xoshiro256++ stream ([`crate::rng::stream`])
+/// first runs four SplitMix64 rounds to fill its 256-bit state, which in a
+/// perf profile of the riser cost 1.7 % of the particle step, about as
+/// much as the draws.
+pub fn stream(seed: u64, id: u64, step: u64) -> SplitMix64 {
+    SplitMix64::seed_from_u64(crate::rng::stream_seed(
+        seed,
+        crate::rng::Purpose::Turbulence,
+        id,
+        step,
+    ))
 }
 
 /// Copy each particle's u' to its elements (`out.len() == n_elements_total`).
