@@ -2,6 +2,11 @@
 //! into reusable buffers: the per-cell sums of the deposit read them.
 
 use crate::error::{Error, Result};
+use rayon::prelude::*;
+
+/// Elements per task of [`CellBins::pack`]: a gather of a few ns each, so
+/// that a task outweighs its scheduling.
+const PACK_CHUNK: usize = 4096;
 
 /// Marker of an element that is outside the mesh (see `Cloud::elem_cell`).
 pub const NO_CELL: u32 = u32::MAX;
@@ -14,8 +19,6 @@ pub struct CellBins {
     offsets: Vec<u32>,
     elements: Vec<u32>,
     cursor: Vec<u32>,
-    /// Per element: its position in `elements` (NO_CELL outside the mesh).
-    slot: Vec<u32>,
     n_outside: usize,
 }
 
@@ -55,15 +58,11 @@ impl CellBins {
         self.cursor.clear();
         self.cursor.extend_from_slice(&self.offsets[..n_cells]);
         self.elements.resize(elem_cell.len() - n_outside, 0);
-        self.slot.resize(elem_cell.len(), NO_CELL);
         for (e, &c) in elem_cell.iter().enumerate() {
             if c != NO_CELL {
                 let cur = &mut self.cursor[c as usize];
                 self.elements[*cur as usize] = e as u32;
-                self.slot[e] = *cur;
                 *cur += 1;
-            } else {
-                self.slot[e] = NO_CELL;
             }
         }
         self.n_outside = n_outside;
@@ -86,17 +85,23 @@ impl CellBins {
     }
 
     /// Gather per-element data into cell order: `out[range(c)]` holds
-    /// `record(e)` for the elements of c, ascending e. One sequential pass
-    /// over the elements with one scattered write each, so the per-cell
+    /// `record(e)` for the elements of c, ascending e, so the per-cell
     /// reductions afterwards read contiguous memory (the stage is memory
-    /// bound for 1e6 elements). `out` is resized, never shrunk.
-    pub fn pack<T: Copy + Default>(&self, record: impl Fn(usize) -> T, out: &mut Vec<T>) {
+    /// bound for 1e6 elements). A gather in cell order, in parallel: each
+    /// place is written once, from its own element, so the result is the
+    /// same on any thread count (the serial scatter it replaces was a third
+    /// of the riser's deposit and did not scale). `out` is resized, never
+    /// shrunk.
+    pub fn pack<T: Copy + Default + Send>(
+        &self,
+        record: impl Fn(usize) -> T + Sync,
+        out: &mut Vec<T>,
+    ) {
         out.resize(self.elements.len(), T::default());
-        for (e, &s) in self.slot.iter().enumerate() {
-            if s != NO_CELL {
-                out[s as usize] = record(e);
-            }
-        }
+        out.par_iter_mut()
+            .zip(self.elements.par_iter())
+            .with_min_len(PACK_CHUNK)
+            .for_each(|(o, &e)| *o = record(e as usize));
     }
 
     /// Elements located in the mesh.
