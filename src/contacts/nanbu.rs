@@ -248,8 +248,10 @@ pub struct CollisionStage {
     counts: Vec<u32>,
     slots: Vec<Slot>,
     orient: Vec<Quat>,
-    /// The counting sort's second set of places (`counts` is the first).
+    /// The counting sort's places, and a second set for the orientations'
+    /// scatter beside the slots'.
     places: Vec<u32>,
+    places2: Vec<u32>,
 }
 
 const GRID_BITS: u32 = 21;
@@ -292,6 +294,7 @@ impl CollisionStage {
             slots: Vec::new(),
             orient: Vec::new(),
             places: Vec::new(),
+            places2: Vec::new(),
         }
     }
 
@@ -402,39 +405,55 @@ impl CollisionStage {
                         self.n_cells
                     )));
                 }
-                // Counting sort (stable, linear).
+                // Counting sort (stable, linear) of the particles that share
+                // their cell with another: a particle alone in its cell has
+                // no pair, so it gets no slot to fill, visit and skip (in
+                // the riser most occupied cells hold one stalk; in a dense
+                // bed every cell holds dozens and all are kept).
                 self.counts.clear();
-                self.counts.resize(self.n_cells + 1, 0);
+                self.counts.resize(self.n_cells, 0);
                 let mut unlocated = 0;
                 for &c in &cloud.cell {
                     if (c as usize) < self.n_cells {
-                        self.counts[c as usize + 1] += 1;
+                        self.counts[c as usize] += 1;
                     } else {
                         unlocated += 1;
                     }
                 }
+                self.places.clear();
+                self.places.resize(self.n_cells + 1, 0);
                 for c in 0..self.n_cells {
-                    self.counts[c + 1] += self.counts[c];
+                    let kept = if self.counts[c] >= 2 {
+                        self.counts[c]
+                    } else {
+                        0
+                    };
+                    self.places[c + 1] = self.places[c] + kept;
                 }
                 // Every place is written below: a length that stays (the
                 // usual step) costs no pass over the buffers.
-                let len = n - unlocated as usize;
+                let len = self.places[self.n_cells] as usize;
                 self.slots.resize(len, slot(0, u64::MAX, 0));
                 self.orient.resize(len, Quat::identity());
                 // The slots and the orientations scattered side by side (in
                 // the dense bed the sort was a fifth of the stage, serial;
                 // the two scatters on two threads made the stage about 7 %
                 // faster there).
-                self.places.clone_from(&self.counts);
+                self.places2.clone_from(&self.places);
                 let (slots, orient) = (&mut self.slots, &mut self.orient);
-                let (places, places2) = (&mut self.counts, &mut self.places);
+                let (places, places2) = (&mut self.places, &mut self.places2);
+                let counts = &self.counts;
                 rayon::join(
                     || {
-                        scatter(&cloud.cell, places, |i, c, at| {
+                        scatter(&cloud.cell, counts, places, |i, c, at| {
                             slots[at] = slot(i, c as u64, at)
                         })
                     },
-                    || scatter(&cloud.cell, places2, |i, _, at| orient[at] = cloud.q[i]),
+                    || {
+                        scatter(&cloud.cell, counts, places2, |i, _, at| {
+                            orient[at] = cloud.q[i]
+                        })
+                    },
                 );
                 Ok(unlocated)
             }
@@ -471,12 +490,17 @@ impl CollisionStage {
 }
 
 /// The scatter of a counting sort: particle `i` of a located cell `c`
-/// (`c < places.len() - 1`) goes to the next place of its cell, `put(i, c,
-/// place)`; `places` starts at each cell's first place.
-fn scatter(cells: &[u32], places: &mut [u32], mut put: impl FnMut(usize, u32, usize)) {
-    let n_cells = places.len() - 1;
+/// (`c < counts.len()`) holding at least two particles (`counts[c]`) goes
+/// to the next place of its cell, `put(i, c, place)`; `places` starts at
+/// each such cell's first place.
+fn scatter(
+    cells: &[u32],
+    counts: &[u32],
+    places: &mut [u32],
+    mut put: impl FnMut(usize, u32, usize),
+) {
     for (i, &c) in cells.iter().enumerate() {
-        if (c as usize) < n_cells {
+        if counts.get(c as usize).is_some_and(|&n| n >= 2) {
             let at = &mut places[c as usize];
             put(i, c, *at as usize);
             *at += 1;
