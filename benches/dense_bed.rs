@@ -20,7 +20,20 @@
 //! the step this bench used to run, the collisions cost a third of what
 //! they cost at 4e-4 s).
 //!
+//! After each bed block a block of the bench scene (`step_best`'s 1000
+//! resting cylinders) runs, so that the bed's cost per element-step is set
+//! against the bench's at the same machine speed (issue #13: real scenes
+//! within 2x of the bench; this machine's speed moves between levels a
+//! factor of two apart within minutes).
+//!
 //! `cargo bench --bench dense_bed`; `CYLFLOW_BENCH_BLOCKS` blocks (default 20).
+
+// The bench scene, timed block by block in turn with the bed (the ratio of
+// the two at the same machine speed); its sizes and spin are the other
+// benches'.
+#[allow(dead_code)]
+#[path = "common/step_scene.rs"]
+mod step_scene;
 
 use cylflow::contacts::{CollisionModel, CollisionSettings, CollisionStage};
 use cylflow::gas::{CellFields, GasProperties, GasSource};
@@ -142,6 +155,9 @@ fn main() {
         .flat_map(|t| DTS.into_iter().map(move |dt| (t, dt)))
     {
         let (pool, mut e) = scene(threads, dt);
+        let (_, mut bench, lattice) = step_scene::setup(1000, threads, false);
+        let bench_elements = (step_scene::ELEMENTS * 1000 * STEPS) as f64;
+        let mut bench_ns = Vec::with_capacity(blocks);
         let warm = e.state.cloud.clone();
         let clock0 = e.state.clock;
         let steps = (N * STEPS) as f64;
@@ -173,7 +189,16 @@ fn main() {
             for (b, x) in best.iter_mut().zip(now) {
                 *b = b.min(x);
             }
+            bench.state.cloud.clone_from(&lattice);
+            let t0 = Instant::now();
+            pool.install(|| {
+                for _ in 0..STEPS {
+                    bench.step(1e-4).expect("bench step");
+                }
+            });
+            bench_ns.push(t0.elapsed().as_secs_f64() * 1e9 / bench_elements);
         }
+        bench_ns.sort_by(f64::total_cmp);
         totals.sort_by(f64::total_cmp);
         let (b, m) = (totals[0], totals[totals.len() / 2]);
         println!(
@@ -189,6 +214,14 @@ fn main() {
             best[3],
             best[4],
             best[5],
+        );
+        // The bed's one element per bead: a particle-step is an element-step.
+        let bed_best = b * 1e9 / steps;
+        println!(
+            "    the bench scene in turn (1000 resting cylinders, as step_best): best {:.0} ns per \
+             element-step, the bed's best {bed_best:.0}: bed / bench {:.2}x",
+            bench_ns[0],
+            bed_best / bench_ns[0],
         );
     }
 }
