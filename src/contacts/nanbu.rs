@@ -358,8 +358,9 @@ impl CollisionStage {
             .slots
             .par_chunk_by_mut(|a, b| a.key == b.key)
             .map(|cell| {
-                // A cell of one particle has no pair: no stream to seed (in
-                // the riser most occupied cells hold one stalk).
+                // A cell of one particle has no pair: no stream to seed
+                // (the mesh cells' sort leaves such particles out already;
+                // a grid cell can still hold one).
                 if cell.len() < 2 {
                     return Ok(CollisionStats::default());
                 }
