@@ -156,7 +156,6 @@ fn main() {
     {
         let (pool, mut e) = scene(threads, dt);
         let (_, mut bench, lattice) = step_scene::setup(1000, threads, false);
-        let bench_elements = (step_scene::ELEMENTS * 1000 * STEPS) as f64;
         let mut bench_ns = Vec::with_capacity(blocks);
         let warm = e.state.cloud.clone();
         let clock0 = e.state.clock;
@@ -189,14 +188,7 @@ fn main() {
             for (b, x) in best.iter_mut().zip(now) {
                 *b = b.min(x);
             }
-            bench.state.cloud.clone_from(&lattice);
-            let t0 = Instant::now();
-            pool.install(|| {
-                for _ in 0..STEPS {
-                    bench.step(1e-4).expect("bench step");
-                }
-            });
-            bench_ns.push(t0.elapsed().as_secs_f64() * 1e9 / bench_elements);
+            bench_ns.push(step_scene::timed_block(&pool, &mut bench, &lattice, STEPS));
         }
         bench_ns.sort_by(f64::total_cmp);
         totals.sort_by(f64::total_cmp);

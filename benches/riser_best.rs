@@ -150,7 +150,6 @@ fn main() {
         let riser_elements = (riser.state.cloud.n_elements_total() * sub_steps) as f64;
         let (bench_pool, mut bench, lattice) = step_scene::setup(1000, threads, false);
         drop(bench_pool);
-        let bench_elements = (step_scene::ELEMENTS * 1000 * BENCH_STEPS) as f64;
         // Warm up both (caches, the pools' threads, the riser's voidage).
         pool.install(|| {
             for _ in 0..5 {
@@ -176,14 +175,12 @@ fn main() {
             if riser_only {
                 continue;
             }
-            bench.state.cloud.clone_from(&lattice);
-            let t0 = Instant::now();
-            pool.install(|| {
-                for _ in 0..BENCH_STEPS {
-                    bench.step(1e-4).expect("bench step");
-                }
-            });
-            b_ns.push(t0.elapsed().as_secs_f64() * 1e9 / bench_elements);
+            b_ns.push(step_scene::timed_block(
+                &pool,
+                &mut bench,
+                &lattice,
+                BENCH_STEPS,
+            ));
         }
         r_ns.sort_by(f64::total_cmp);
         b_ns.sort_by(f64::total_cmp);

@@ -46,6 +46,22 @@ pub fn setup(n: usize, threads: usize, spin: bool) -> (rayon::ThreadPool, Engine
 /// Elements per cylinder.
 pub const ELEMENTS: usize = 4;
 
+/// One timed block of the scene, as the benches that set another scene
+/// against it run it: the lattice put back (untimed), then `steps` steps of
+/// 1e-4 s on `pool`. Returns ns of wall time per element-step.
+// Not every bench that includes this file uses it.
+#[allow(dead_code)]
+pub fn timed_block(pool: &rayon::ThreadPool, e: &mut Engine, lattice: &Cloud, steps: usize) -> f64 {
+    e.state.cloud.clone_from(lattice);
+    let t0 = std::time::Instant::now();
+    pool.install(|| {
+        for _ in 0..steps {
+            e.step(1e-4).expect("bench step");
+        }
+    });
+    t0.elapsed().as_secs_f64() * 1e9 / (ELEMENTS * e.state.cloud.len() * steps) as f64
+}
+
 /// The engine with `n` cylinders.
 pub fn engine(n: usize, spin: bool) -> Engine {
     let mesh = Mesh::box_mesh([20, 20, 40], [0.0, 0.0, 0.0], [0.2, 0.2, 0.4]).expect("box mesh");
