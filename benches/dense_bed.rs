@@ -155,7 +155,8 @@ fn main() {
         .flat_map(|t| DTS.into_iter().map(move |dt| (t, dt)))
     {
         let (pool, mut e) = scene(threads, dt);
-        let (_, mut bench, lattice) = step_scene::setup(1000, threads, false);
+        let mut bench = step_scene::engine(1000, false);
+        let lattice = bench.state.cloud.clone();
         let mut bench_ns = Vec::with_capacity(blocks);
         let warm = e.state.cloud.clone();
         let clock0 = e.state.clock;

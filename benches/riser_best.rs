@@ -14,12 +14,13 @@
 //! elements, Gidaspow, Langevin dispersion, Nanbu collisions, the O-grid's
 //! walls, recycling outflow), continued from a written time of a coupled
 //! run in that time's gas (`gas { type time; }`, frozen) and voidage (the
-//! checkpoint's). One riser block is one coupling step as the coupled run
-//! does it ([`cylflow::coupled::advance_coupling_step`]): `subSteps`
-//! particle steps, the last keeping the element forces, then the deposit of
-//! alpha, the drag fields and the turbulence sources, whose alpha the
-//! particles see next. The riser is not reset between blocks: it moves on
-//! through the frozen gas, as a statistically steady scene.
+//! checkpoint's). One riser block is one coupling step of the coupled run,
+//! [`cylflow::coupled::advance_coupling_step`] itself, with that time's
+//! fields as the solver's export: their load, `subSteps` particle steps,
+//! the last keeping the element forces, then the deposit of alpha, the drag
+//! fields and the turbulence sources, whose alpha the particles see next.
+//! The riser is not reset between blocks: it moves on through the frozen
+//! gas, as a statistically steady scene.
 //!
 //! The bench scene is `step_best`'s ([`step_scene`]: 1000 resting
 //! cylinders of 4 elements in a uniform gas, no collisions), 10 steps per
@@ -38,8 +39,11 @@
 mod step_scene;
 
 use cylflow::coupling::CellFields as ImportFields;
+use cylflow::exchange::header::TimeName;
+use cylflow::exchange::{ExportView, ImportView, StepInfo};
 use cylflow::gas::GasSource;
 use cylflow::pipeline::{Engine, StageTimes};
+use cylflow::state::Vec3;
 use cylflow::substeps::SubSteps;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -48,7 +52,7 @@ use std::time::{Duration, Instant};
 const BENCH_STEPS: usize = 10;
 
 /// The stages of the riser's table, by name, from a difference of timers.
-fn stages(a: &StageTimes, b: &StageTimes) -> [(&'static str, Duration); 8] {
+fn stages(a: &StageTimes, b: &StageTimes) -> [(&'static str, Duration); 9] {
     [
         ("locate", a.locate - b.locate),
         ("gather", a.gather - b.gather),
@@ -58,13 +62,17 @@ fn stages(a: &StageTimes, b: &StageTimes) -> [(&'static str, Duration); 8] {
         ("walls", a.walls - b.walls),
         ("packing", a.packing - b.packing),
         ("deposit", a.deposit - b.deposit),
+        ("exchange", a.exchange - b.exchange),
     ]
 }
 
-/// The gas arrays the deposit reads (as the solver's export: U interleaved,
-/// k, epsilon, nu), from the frozen cell fields.
+/// That time's gas as the solver exports it (EXCHANGE.md: vectors
+/// interleaved, the pressure gradient kinematic and without gravity), from
+/// the frozen cell fields.
 struct Export {
     u: Vec<f64>,
+    p: Vec<f64>,
+    gradp: Vec<f64>,
     k: Vec<f64>,
     epsilon: Vec<f64>,
     nu: Vec<f64>,
@@ -74,8 +82,13 @@ fn export_of(e: &Engine) -> Export {
     let GasSource::Cells(f) = &e.stages.gas else {
         fail("the riser case's gas is not cell fields: it needs `gas { type time; time <t>; }`");
     };
+    let (rho, g) = (e.stages.gas_props.rho, e.stages.gravity);
+    let flat = |v: &[Vec3]| v.iter().flat_map(|x| [x.x, x.y, x.z]).collect::<Vec<f64>>();
+    let kinematic = f.kinematic_grad_p(rho, g);
     Export {
-        u: f.u.iter().flat_map(|u| [u.x, u.y, u.z]).collect(),
+        u: flat(&f.u),
+        p: vec![0.0; f.k.len()],
+        gradp: flat(&kinematic),
         k: f.k.clone(),
         epsilon: f.epsilon.clone(),
         nu: f.nu.clone(),
@@ -87,20 +100,50 @@ fn fail(msg: &str) -> ! {
     std::process::exit(1)
 }
 
-/// One coupling step of the riser: `sub_steps` steps and the deposit.
-fn coupling_step(e: &mut Engine, gas: &Export, import: &mut [f64], dt: f64, sub_steps: usize) {
-    for k in 1..=sub_steps {
-        e.options.keep_element_forces = k == sub_steps;
-        e.step(dt)
-            .unwrap_or_else(|err| fail(&format!("riser step: {err}")));
-    }
+/// One coupling step of the riser at `time`, as the coupled run takes it.
+fn coupling_step(
+    e: &mut Engine,
+    gas: &Export,
+    import: &mut [f64],
+    (time, coupling_dt, sub_steps): (f64, f64, usize),
+) {
     let n = gas.k.len();
-    let mut fields = ImportFields::from_import_block(import, n)
+    let info = StepInfo {
+        seq: 1,
+        step: 0,
+        time,
+        dt: coupling_dt,
+        interval: 1,
+        coupling_dt,
+        rho_gas: e.stages.gas_props.rho,
+        turbulent: true,
+        end_time: f64::INFINITY,
+        time_name: TimeName([0; 32]),
+        written: false,
+        adjustable: false,
+    };
+    let export = ExportView {
+        info,
+        u: &gas.u,
+        p: &gas.p,
+        gradp: &gas.gradp,
+        k: &gas.k,
+        epsilon: &gas.epsilon,
+        nu: &gas.nu,
+    };
+    let blocks = ImportFields::from_import_block(import, n)
         .unwrap_or_else(|err| fail(&format!("import block: {err}")));
-    e.deposit(&gas.u, &gas.k, &gas.epsilon, &gas.nu, true, &mut fields)
-        .unwrap_or_else(|err| fail(&format!("riser deposit: {err}")));
-    let alpha = fields.alpha.to_vec();
-    e.set_alpha(&alpha);
+    let mut imp = ImportView {
+        alpha: blocks.alpha,
+        ksl: blocks.ksl,
+        us: blocks.us,
+        ksu: blocks.k_su,
+        ksp: blocks.k_sp,
+        eps_su: blocks.eps_su,
+        eps_sp: blocks.eps_sp,
+    };
+    cylflow::coupled::advance_coupling_step(e, &export, &mut imp, sub_steps)
+        .unwrap_or_else(|err| fail(&format!("riser coupling step: {err}")));
 }
 
 fn main() {
@@ -144,27 +187,31 @@ fn main() {
         let SubSteps::Fixed(sub_steps) = props.sub_steps else {
             fail("the riser case has `subSteps auto`: the bench needs a fixed count");
         };
-        let dt = coupling_dt / sub_steps as f64;
         let gas = export_of(&riser);
+        let mut time = riser.time();
+        let mut step = |e: &mut Engine, import: &mut [f64]| {
+            coupling_step(e, &gas, import, (time, coupling_dt, sub_steps));
+            time += coupling_dt;
+        };
         let mut import = vec![0.0; 9 * gas.k.len()];
         let riser_elements = (riser.state.cloud.n_elements_total() * sub_steps) as f64;
-        let (bench_pool, mut bench, lattice) = step_scene::setup(1000, threads, false);
-        drop(bench_pool);
+        let mut bench = step_scene::engine(1000, false);
+        let lattice = bench.state.cloud.clone();
         // Warm up both (caches, the pools' threads, the riser's voidage).
         pool.install(|| {
             for _ in 0..5 {
-                coupling_step(&mut riser, &gas, &mut import, dt, sub_steps);
+                step(&mut riser, &mut import);
                 for _ in 0..BENCH_STEPS {
                     bench.step(1e-4).expect("bench step");
                 }
             }
         });
         let (mut r_ns, mut b_ns) = (Vec::new(), Vec::new());
-        let mut best_stages = [("", f64::INFINITY); 8];
+        let mut best_stages = [("", f64::INFINITY); 9];
         for _ in 0..blocks {
             let before = riser.report.times;
             let t0 = Instant::now();
-            pool.install(|| coupling_step(&mut riser, &gas, &mut import, dt, sub_steps));
+            pool.install(|| step(&mut riser, &mut import));
             r_ns.push(t0.elapsed().as_secs_f64() * 1e9 / riser_elements);
             for (b, (name, d)) in best_stages
                 .iter_mut()

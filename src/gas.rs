@@ -114,6 +114,13 @@ impl CellFields {
         }
     }
 
+    /// The kinematic pressure gradient the solver would export for these
+    /// fields, `grad p / rho - g` per cell: the inverse of [`Self::load_export`]'s
+    /// conversion (a frozen gas replayed as an export, `benches/riser_best.rs`).
+    pub fn kinematic_grad_p(&self, rho: f64, gravity: Vec3) -> Vec<Vec3> {
+        self.grad_p.iter().map(|gp| gp / rho - gravity).collect()
+    }
+
     /// Least-squares velocity gradient per cell from the face neighbours:
     /// minimises sum_n |u_n - u_c - G (x_n - x_c)|^2 (the standard unweighted
     /// least-squares reconstruction). Cells with a rank-deficient stencil

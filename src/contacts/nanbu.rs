@@ -421,19 +421,19 @@ impl CollisionStage {
                         unlocated += 1;
                     }
                 }
+                // Each kept cell's first place; NO_PLACE for the others.
                 self.places.clear();
-                self.places.resize(self.n_cells + 1, 0);
-                for c in 0..self.n_cells {
-                    let kept = if self.counts[c] >= 2 {
-                        self.counts[c]
-                    } else {
-                        0
-                    };
-                    self.places[c + 1] = self.places[c] + kept;
+                self.places.resize(self.n_cells, NO_PLACE);
+                let mut len = 0;
+                for (place, &n) in self.places.iter_mut().zip(&self.counts) {
+                    if n >= 2 {
+                        *place = len;
+                        len += n;
+                    }
                 }
                 // Every place is written below: a length that stays (the
                 // usual step) costs no pass over the buffers.
-                let len = self.places[self.n_cells] as usize;
+                let len = len as usize;
                 self.slots.resize(len, slot(0, u64::MAX, 0));
                 self.orient.resize(len, Quat::identity());
                 // The slots and the orientations scattered side by side (in
@@ -443,18 +443,13 @@ impl CollisionStage {
                 self.places2.clone_from(&self.places);
                 let (slots, orient) = (&mut self.slots, &mut self.orient);
                 let (places, places2) = (&mut self.places, &mut self.places2);
-                let counts = &self.counts;
                 rayon::join(
                     || {
-                        scatter(&cloud.cell, counts, places, |i, c, at| {
+                        scatter(&cloud.cell, places, |i, c, at| {
                             slots[at] = slot(i, c as u64, at)
                         })
                     },
-                    || {
-                        scatter(&cloud.cell, counts, places2, |i, _, at| {
-                            orient[at] = cloud.q[i]
-                        })
-                    },
+                    || scatter(&cloud.cell, places2, |i, _, at| orient[at] = cloud.q[i]),
                 );
                 Ok(unlocated)
             }
@@ -490,19 +485,16 @@ impl CollisionStage {
     }
 }
 
+/// The place of a cell whose particles the counting sort leaves out.
+const NO_PLACE: u32 = u32::MAX;
+
 /// The scatter of a counting sort: particle `i` of a located cell `c`
-/// (`c < counts.len()`) holding at least two particles (`counts[c]`) goes
-/// to the next place of its cell, `put(i, c, place)`; `places` starts at
-/// each such cell's first place.
-fn scatter(
-    cells: &[u32],
-    counts: &[u32],
-    places: &mut [u32],
-    mut put: impl FnMut(usize, u32, usize),
-) {
+/// (`c < places.len()`) whose place is not [`NO_PLACE`] goes to the next
+/// place of its cell, `put(i, c, place)`; `places` starts at each kept
+/// cell's first place.
+fn scatter(cells: &[u32], places: &mut [u32], mut put: impl FnMut(usize, u32, usize)) {
     for (i, &c) in cells.iter().enumerate() {
-        if counts.get(c as usize).is_some_and(|&n| n >= 2) {
-            let at = &mut places[c as usize];
+        if let Some(at) = places.get_mut(c as usize).filter(|at| **at != NO_PLACE) {
             put(i, c, *at as usize);
             *at += 1;
         }
